@@ -8,6 +8,21 @@ from simradar.geometry import BODY_FROM_OPTICAL, RigidTransform, intrinsic_matri
 from typedyaml import StrictModel
 
 
+class RenderConfig(StrictModel):
+    """Look of the rendered frames: haze, lighting, colour randomisation and sensor noise."""
+
+    near_plane_m: float = pydantic.Field(0.1, gt=0)  # faces are clipped to camera-frame z > near_plane_m
+    haze_distance_m: float = pydantic.Field(700.0, gt=0)  # e-folding distance of the blend towards the horizon colour
+    marking_range_m: float = pydantic.Field(200.0, gt=0)  # lane markings farther than this from the camera are not drawn
+    sun_azimuth_deg: float = 35.0  # direction the sunlight comes from, counter-clockwise from global +x
+    sun_elevation_deg: float = pydantic.Field(50.0, gt=0, le=90)
+    sun_jitter_deg: float = pydantic.Field(2.0, ge=0)  # per-frame std of the sun direction
+    ambient: float = pydantic.Field(0.45, ge=0, le=1)  # share of light that does not depend on the face normal
+    exposure_jitter: float = pydantic.Field(0.04, ge=0, lt=0.5)  # per-frame relative std of the overall brightness
+    colour_jitter: float = pydantic.Field(0.04, ge=0, lt=0.5)  # per-frame relative std of each box's paint RGB
+    noise_sigma_dn: float = pydantic.Field(2.5, ge=0, le=20)  # std of the additive sensor noise, 8-bit digital numbers
+
+
 class CameraConfig(StrictModel):
     """A pinhole camera on the ego. Frame: x right, y down, z forward (optical axis)."""
 
@@ -23,6 +38,7 @@ class CameraConfig(StrictModel):
     rotation_ego_ypr_deg: tuple[float, float, float] = (0.0, 0.0, 0.0)
     rate_hz: float = pydantic.Field(12.0, gt=0)
     phase_s: float = pydantic.Field(0.0, ge=0)  # first frame time after the scene start
+    render: RenderConfig = RenderConfig()
 
     @property
     def intrinsic(self) -> np.ndarray:

@@ -1,11 +1,27 @@
-"""Radar rig parameters (nuScenes RADAR_FRONT, Continental ARS 408-21, by default)."""
+"""Radar rig parameters (nuScenes RADAR_FRONT, Continental ARS 408-21, by default).
+
+Every number of the analytic radar model lives here, with its unit in the name; impossible values (negative
+rates, fields of view wider than 180 deg, probabilities outside [0, 1]) are rejected at load.
+"""
 from __future__ import annotations
+
+from typing import Annotated
 
 import numpy as np
 import pydantic
 
 from simradar.geometry import RigidTransform, rotation_z
 from typedyaml import StrictModel
+
+Probability = Annotated[float, pydantic.Field(ge=0.0, le=1.0)]
+
+
+class FovZone(StrictModel):
+    """One field-of-view zone: |azimuth| <= half_angle_deg and range <= max_range_m, with its antenna gain."""
+
+    half_angle_deg: float = pydantic.Field(gt=0, le=90)  # half of the zone's FOV; a full FOV is <= 180 deg
+    max_range_m: float = pydantic.Field(gt=0)
+    gain_db: float = 0.0  # two-way antenna gain of this beam relative to `RadarConfig.reference_snr_db`
 
 
 class RadarConfig(StrictModel):
@@ -16,6 +32,93 @@ class RadarConfig(StrictModel):
     yaw_deg: float = 0.2
     rate_hz: float = pydantic.Field(13.0, gt=0)
     phase_s: float = pydantic.Field(0.031, ge=0)  # first sweep time after the scene start, independent of the camera
+
+    # Field of view (ARS 408-21: far beam +-9 deg to 250 m, near beam +-45 deg to 70 m and +-60 deg to 20 m).
+    fov_zones: tuple[FovZone, ...] = (
+        FovZone(half_angle_deg=9.0, max_range_m=250.0, gain_db=0.0),
+        FovZone(half_angle_deg=45.0, max_range_m=70.0, gain_db=-6.0),
+        FovZone(half_angle_deg=60.0, max_range_m=20.0, gain_db=-12.0),
+    )
+    min_range_m: float = pydantic.Field(0.25, ge=0)
+    beam_edge_loss_db: float = pydantic.Field(3.0, ge=0)  # extra loss at a zone's edge, quadratic in az/half_angle
+
+    # Radar equation and detection (Swerling I): SNR = reference_snr_db + gain + rcs - 40 log10(R / R_ref).
+    reference_snr_db: float = 5.0  # SNR of a 0 dBsm point at reference_range_m on boresight
+    reference_range_m: float = pydantic.Field(100.0, gt=0)
+    false_alarm_probability: float = pydantic.Field(1e-6, gt=0, lt=1)  # Pfa of the detector; Pd = Pfa^(1/(1+SNR))
+    max_detections: int = pydantic.Field(125, gt=0)  # ARS 408 cluster list length; the strongest are kept
+
+    # Scatterers: corners and points along the sensor-facing faces of every box's footprint.
+    vehicle_point_spacing_m: float = pydantic.Field(1.5, gt=0)  # spacing of face points on vehicles at short range
+    scenery_point_spacing_m: float = pydantic.Field(4.0, gt=0)  # spacing of face points on guardrails, signs, posts
+    azimuth_cell_deg: float = pydantic.Field(1.6, gt=0)  # angular cell: face points get sparser with range
+    max_points_per_vehicle: int = pydantic.Field(6, gt=0)
+    max_points_per_scenery: int = pydantic.Field(4, gt=0)
+    scatterer_rcs_spread_db: float = pydantic.Field(3.0, ge=0)  # per-point, per-sweep log-normal RCS spread
+    face_aspect_exponent: float = pydantic.Field(2.5, ge=0)  # face points lose 10*k*log10|cos(incidence)| dB
+    corner_gain_db: float = 3.0  # corners are dihedral reflectors: stronger than face points
+    scatterer_height_fraction: tuple[Probability, Probability] = (0.2, 0.6)  # z range of points, fraction of height
+
+    # Occlusion and under-body returns.
+    underbody_probability: Probability = 0.3  # a hidden vehicle point comes back under the blocker
+    underbody_loss_db: float = pydantic.Field(8.0, ge=0)
+
+    # Measurement noise (1 sigma) and quantisation of the ARS 408 cluster list.
+    range_noise_m: float = pydantic.Field(0.1, ge=0)
+    azimuth_noise_deg: float = pydantic.Field(0.3, ge=0)
+    velocity_noise_mps: float = pydantic.Field(0.05, ge=0)
+    rcs_noise_db: float = pydantic.Field(1.0, ge=0)
+    position_resolution_m: float = pydantic.Field(0.2, gt=0)  # of x and y (DistLong, DistLat)
+    velocity_resolution_mps: float = pydantic.Field(0.25, gt=0)  # of vx and vy (VrelLong, VrelLat)
+    rcs_resolution_dbsm: float = pydantic.Field(0.5, gt=0)
+    rcs_limits_dbsm: tuple[float, float] = (-64.0, 63.5)
+
+    # False alarms (kind 2): Poisson count per sweep, static-looking, weak.
+    clutter_rate_per_sweep: float = pydantic.Field(3.0, ge=0)
+    clutter_rcs_mean_dbsm: float = -4.0
+    clutter_rcs_std_db: float = pydantic.Field(4.0, ge=0)
+    clutter_velocity_std_mps: float = pydantic.Field(0.5, ge=0)  # of its apparent ego-compensated radial velocity
+
+    # Multipath ghosts (kind 3): a vehicle detection mirrored across the nearest guardrail line.
+    ghost_probability: Probability = 0.15
+    ghost_loss_db: float = pydantic.Field(6.0, ge=0)
+    ghost_max_guardrail_distance_m: float = pydantic.Field(15.0, gt=0)  # farther guardrails make no ghost
+
+    # ARS 408 dynamic property and quality fields (see simradar/radar/fields.py for the value choices).
+    stationary_threshold_mps: float = pydantic.Field(0.5, gt=0)  # |compensated radial| below: stationary
+    crossing_angle_deg: float = pydantic.Field(60.0, gt=0, lt=90)  # body motion this far off the line of sight
+    stationary_candidate_probability: Probability = 0.25  # a stationary point reported as 3 instead of 1
+    stopped_label_probability: Probability = 0.5  # a stopped (not parked) vehicle point reported as 7
+    dyn_prop_error_rate: Probability = 0.03  # any point given a wrong class
+    real_invalid_rate: Probability = 0.02  # real returns flagged invalid_state != 0
+    real_ambiguous_rate: Probability = 0.02  # real returns with ambig_state != 3
+    clutter_invalid_probability: Probability = 0.7
+    clutter_ambiguous_probability: Probability = 0.5
+    ghost_invalid_probability: Probability = 0.6
+    ghost_ambiguous_probability: Probability = 0.4
+
+    @pydantic.field_validator("fov_zones")
+    @classmethod
+    def _at_least_one_zone(cls, zones: tuple[FovZone, ...]) -> tuple[FovZone, ...]:
+        if not zones:
+            raise ValueError("at least one field-of-view zone is needed")
+        return zones
+
+    @pydantic.model_validator(mode="after")
+    def _cross_checks(self) -> "RadarConfig":
+        lo, hi = self.scatterer_height_fraction
+        if lo > hi:
+            raise ValueError(f"scatterer_height_fraction must be (low, high) with low <= high, got {lo, hi}")
+        if self.rcs_limits_dbsm[0] >= self.rcs_limits_dbsm[1]:
+            raise ValueError(f"rcs_limits_dbsm must be (low, high) with low < high, got {self.rcs_limits_dbsm}")
+        if self.min_range_m >= self.max_range_m:
+            raise ValueError(f"min_range_m {self.min_range_m} must be below the largest zone range {self.max_range_m}")
+        return self
+
+    @property
+    def max_range_m(self) -> float:
+        """The largest range of any zone."""
+        return max(z.max_range_m for z in self.fov_zones)
 
     @property
     def extrinsic(self) -> RigidTransform:

@@ -1,0 +1,119 @@
+"""Keyframes per second of the STAR-Bench pipeline against the devkit's own `map_pointcloud_to_image` loop.
+
+Measured in one run on the same export:
+  devkit    nusc.explorer.map_pointcloud_to_image(radar, camera) per keyframe (pcd read + projection only)
+  pipeline  load_keyframe (tables, pcd, poses, boxes) + projection + occlusion filter + radar/anno/ego labels
+  compute   the same without load_keyframe (records loaded beforehand)
+  qa        QA records + images (focal resize, markers, JPEG) written to a temporary directory
+Ratios are pipeline / devkit and compute / devkit (goal >= 20x). With no --dataroot the script generates a small
+dataset by running `simradar generate` as a program.
+
+    python benchmarks/bench_pipeline.py [--dataroot DIR --version v1.0-sim] [--repeats 3] [--out result.json]
+"""
+from __future__ import annotations
+
+import argparse
+import contextlib
+import io
+import json
+import subprocess
+import sys
+import tempfile
+import time
+from collections import Counter
+from pathlib import Path
+
+from star_vlm.config import DEFAULT_CONFIG, load_bench_config
+from star_vlm.data.loader import ordered_samples, load_keyframe
+from star_vlm.data.tables import open_nuscenes
+from star_vlm.pipeline import anno_queries, ego_label, radar_queries
+from star_vlm.qa.images import ImageStore
+from star_vlm.qa.records import JsonlWriter, KeyframeQA
+
+
+def best_of(repeats: int, fn) -> float:
+    """Smallest wall time of `repeats` calls, seconds."""
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - start)
+    return min(times)
+
+
+def generate(out: Path, scenes: int, seconds: float) -> None:
+    cmd = ["simradar", "generate", "--out", str(out), "--scenes", str(scenes), "--seconds", str(seconds),
+           "--seed", "0", "--no-progress"]
+    subprocess.run(cmd, check=True)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--dataroot", type=Path)
+    parser.add_argument("--version", default="v1.0-sim")
+    parser.add_argument("--config", type=Path, default=DEFAULT_CONFIG)
+    parser.add_argument("--scenes", type=int, default=1)
+    parser.add_argument("--seconds", type=float, default=10.0)
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--out", type=Path, help="also write the result as JSON here")
+    args = parser.parse_args(argv)
+    cfg = load_bench_config(args.config, ["frames.at_scene_start=repeat"])
+
+    with tempfile.TemporaryDirectory() as tmp:
+        dataroot = args.dataroot
+        if dataroot is None:
+            dataroot = Path(tmp) / "sim"
+            generate(dataroot, args.scenes, args.seconds)
+        nusc = open_nuscenes(dataroot, args.version)
+        pairs = [(sc, s) for sc, s in ordered_samples(nusc)
+                 if cfg.radar.channel in s["data"] and cfg.projection.camera_channel in s["data"]]
+        tokens = [(s["data"][cfg.radar.channel], s["data"][cfg.projection.camera_channel]) for _, s in pairs]
+        n = len(pairs)
+
+        def devkit():
+            with contextlib.redirect_stdout(io.StringIO()):
+                for radar, cam in tokens:
+                    nusc.explorer.map_pointcloud_to_image(radar, cam)
+
+        def pipeline():
+            for scene, sample in pairs:
+                rec = load_keyframe(nusc, scene, sample, cfg)
+                radar_queries(rec, cfg), anno_queries(rec, cfg), ego_label(rec)
+
+        records = [load_keyframe(nusc, sc, s, cfg) for sc, s in pairs]
+
+        def compute():
+            for rec in records:
+                radar_queries(rec, cfg), anno_queries(rec, cfg), ego_label(rec)
+
+        def qa():
+            with tempfile.TemporaryDirectory() as out:
+                images, writer, counts = ImageStore(Path(out), cfg), JsonlWriter(Path(out)), Counter()
+                for rec in records:
+                    q = KeyframeQA(rec, "eval", cfg, images)
+                    writer.write(q.radar(radar_queries(rec, cfg), counts) + q.anno(anno_queries(rec, cfg), counts)
+                                 + q.ego(ego_label(rec)))
+                writer.commit()
+
+        t = {name: best_of(args.repeats if name != "qa" else 1, fn)
+             for name, fn in (("devkit", devkit), ("pipeline", pipeline), ("compute", compute), ("qa", qa))}
+        points = sum(len(sw.points) for rec in records for sw in rec.sweeps)
+    result = {
+        "keyframes": n,
+        "radar_points_read": points,
+        "keyframes_per_s": {k: n / v for k, v in t.items()},
+        "ratio_pipeline_vs_devkit": t["devkit"] / t["pipeline"],
+        "ratio_compute_vs_devkit": t["devkit"] / t["compute"],
+        "ratio_qa_vs_devkit": t["devkit"] / t["qa"],
+        "goal_ratio": 20.0,
+        "config": cfg.model_dump(mode="json"),
+    }
+    text = json.dumps(result, indent=2)
+    print(text)
+    if args.out:
+        args.out.write_text(text + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,40 @@
+# STAR-Bench pipeline defaults (star-vlm bench). Every key is validated by star_vlm.config.BenchConfig.
+radar:
+  channel: RADAR_FRONT
+  filter: default        # default (devkit: invalid_state 0, dyn_prop 0..6, ambig_state 3) | all | moving (dyn_prop 0, 2, 6)
+  sweeps: 1              # keyframe sweep + (sweeps - 1) earlier ones, each projected with its own ego pose
+projection:
+  camera_channel: CAM_FRONT
+  min_depth_m: 1.0       # devkit map_pointcloud_to_image
+  border_px: 1.0         # devkit keeps 1 < u < W - 1, 1 < v < H - 1
+occlusion:
+  mode: nearest          # paper: nearest neighbour in image coordinates | any | off
+  radius_px: 30.0        # N, original image pixels
+  depth_margin_m: 0.3    # tau
+anno:
+  category_prefixes: [vehicle., human.pedestrian.]
+  iou_threshold: 0.3     # paper
+  query_height_m: 0.3    # query point: box centre moved to 0.3 m above the box bottom (paper)
+  moving_speed_threshold_mps: 0.5   # only where no attribute names the motion state
+ego:
+  source: auto           # CAN bus expansion when present, else ego-pose finite differences | poses | can_bus
+frames:
+  count: 3               # K frames ending at the keyframe (temporal input)
+  stride: 2              # camera sample_data steps between frames (12 Hz camera: 167 ms)
+  at_scene_start: skip   # skip | repeat (repeat the oldest frame available)
+image:
+  f_norm_px: 1000.0      # focal-length unification (DepthLM)
+  jpeg_quality: 95
+marker:
+  length_px: 40
+  head_px: 14
+  thickness_px: 3
+  color_rgb: [255, 0, 0]
+prompt:
+  pixel_reference: arrow_and_coords   # arrow_and_coords (paper) | arrow | coords
+  tasks: [motion, radial_velocity, ego_velocity]
+  sources: [radar, anno]
+split:
+  mode: auto             # auto: nuscenes rule for v1.0-mini / v1.0-trainval, else by_scene
+  seed: 0
+  eval_fraction: 0.2

@@ -1,0 +1,48 @@
+# The CPU default: a tiny randomly initialised Qwen3-VL (real architecture, ~2M parameters) trained from scratch
+# on STAR-Bench radar records, jointly on motion, radial velocity and ego velocity. Budget: ~5 min on 2 CPU cores.
+# `star-vlm train --config configs/train/tiny_cpu.yaml --qa BENCH/qa_radar.jsonl --qa BENCH/qa_ego.jsonl --out OUT`
+seed: 0
+output_dir: runs/tiny_cpu
+model:
+  path: null            # null: build the tiny Qwen3-VL below; a checkpoint dir fine-tunes that instead
+  tiny:
+    vocab_size: 512
+    hidden_size: 128
+    intermediate_size: 384
+    num_hidden_layers: 3
+    num_attention_heads: 4
+    num_key_value_heads: 2
+    head_dim: 32
+    vision_depth: 2
+    vision_hidden_size: 96
+    vision_intermediate_size: 256
+    vision_num_heads: 4
+    patch_size: 16
+    vision_position_grid: 16
+  lora: null
+  gradient_checkpointing: false
+  bf16: false
+data:
+  qa_files: [bench/qa_radar.jsonl, bench/qa_ego.jsonl]
+  split: train
+  sources: [radar, ego]
+  mixture: {motion: 0.4, radial_velocity: 0.4, ego_velocity: 0.2}
+  max_frames: 2          # last two frames (the keyframe with the arrow last)
+  min_pixels: 4096
+  max_pixels: 28672      # ~224x128 per frame: 14x8 patches of 16 px, 28 visual tokens after the 2x2 merge
+  num_workers: 0
+optim:
+  lr: 2.0e-3
+  weight_decay: 0.01
+  betas: [0.9, 0.95]
+  schedule: cosine
+  warmup_steps: 20
+  min_lr_ratio: 0.1
+  batch_size: 16
+  grad_accum_steps: 1
+  max_steps: 400
+  max_grad_norm: 1.0
+save_every_steps: 100
+keep_checkpoints: 1
+log_every_steps: 10
+resume: true

@@ -1,0 +1,114 @@
+"""Road surface and lane markings on the ground plane (global z = 0), as pixel masks of one camera frame."""
+from __future__ import annotations
+
+import weakref
+
+import cv2
+import numpy as np
+
+from simradar.camera.pinhole import clip_polygon_near
+from simradar.camera.raster import SHIFT_BITS, project_polygon
+from simradar.geometry import RigidTransform
+from simradar.world import LaneMarking, RoadGeometry
+
+MAX_PIECE_M = 5.0  # markings are cut into pieces at most this long, so that far ones can be dropped
+
+
+def marking_quads_global(marking: LaneMarking) -> np.ndarray:
+    """(Q, 4, 3) painted quads of one marking on z = 0; dashes follow the arc length from the polyline's start."""
+    pts = np.asarray(marking.points_global_m, dtype=float)[:, :2]
+    if len(pts) < 2:
+        return np.zeros((0, 4, 3))
+    arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
+    total = arc[-1]
+    breaks = [arc, np.arange(0.0, total, MAX_PIECE_M)]
+    period = marking.dash_length_m + marking.gap_length_m
+    dashed = marking.style == "dashed"
+    if dashed:
+        starts = np.arange(0.0, total, period)
+        breaks += [starts, np.minimum(starts + marking.dash_length_m, total)]
+    s = np.unique(np.concatenate(breaks))
+    s = s[np.concatenate([np.diff(s) > 1e-6, [True]])]  # drop breakpoints closer than 1 um to the next (keeps the end)
+    if len(s) < 2:
+        return np.zeros((0, 4, 3))
+    xy = np.stack([np.interp(s, arc, pts[:, 0]), np.interp(s, arc, pts[:, 1])], axis=-1)  # (B, 2) breakpoints
+    tangent = np.diff(xy, axis=0) / np.diff(s)[:, None]  # (B - 1, 2) unit tangent of each piece
+    # One normal per breakpoint (mean of the pieces meeting there), so consecutive quads share their edge exactly.
+    vertex_t = np.concatenate([tangent[:1], tangent[:-1] + tangent[1:], tangent[-1:]])
+    vertex_t /= np.linalg.norm(vertex_t, axis=1, keepdims=True)
+    n = np.stack([-vertex_t[:, 1], vertex_t[:, 0]], axis=-1) * (0.5 * marking.width_m)
+    painted = np.ones(len(s) - 1, bool)
+    if dashed:
+        painted = np.mod(0.5 * (s[:-1] + s[1:]), period) < marking.dash_length_m
+    i = np.flatnonzero(painted)
+    quad = np.stack([xy[i] + n[i], xy[i + 1] + n[i + 1], xy[i + 1] - n[i + 1], xy[i] - n[i]], axis=1)  # (Q, 4, 2)
+    return np.concatenate([quad, np.zeros((*quad.shape[:2], 1))], axis=-1)
+
+
+# Quads of each marking, computed once per LaneMarking object (road geometry is shared by a scene's snapshots).
+_QUADS: dict[int, tuple[weakref.ref, np.ndarray]] = {}
+
+
+def cached_marking_quads(marking: LaneMarking) -> np.ndarray:
+    """`marking_quads_global(marking)`, cached while `marking` is alive (read-only result)."""
+    key = id(marking)
+    hit = _QUADS.get(key)
+    if hit is not None and hit[0]() is marking:
+        return hit[1]
+    quads = marking_quads_global(marking)
+    quads.flags.writeable = False
+    _QUADS[key] = (weakref.ref(marking, lambda _ref, key=key: _QUADS.pop(key, None)), quads)
+    return quads
+
+
+def _fixed_point(uv: np.ndarray) -> np.ndarray:
+    return np.round(uv * (1 << SHIFT_BITS)).astype(np.int32)
+
+
+def _project_clipped(polygons_camera_m: list[np.ndarray], intrinsic: np.ndarray, near_m: float) -> list[np.ndarray]:
+    out = []
+    for poly in polygons_camera_m:
+        clipped = clip_polygon_near(poly, near_m)
+        if len(clipped) >= 3:
+            out.append(_fixed_point(project_polygon(clipped, intrinsic)))
+    return out
+
+
+def road_mask(
+    road: RoadGeometry, camera_from_global: RigidTransform, intrinsic: np.ndarray, size_px: tuple[int, int], near_m: float
+) -> np.ndarray:
+    """(H, W) uint8, 255 where the road surface polygons cover the image."""
+    width_px, height_px = size_px
+    mask = np.zeros((height_px, width_px), np.uint8)
+    polys = [camera_from_global.apply(np.asarray(p, dtype=float)) for p in road.surface_polygons_global_m]
+    for poly in _project_clipped(polys, intrinsic, near_m):  # one at a time: OpenCV fills overlaps even-odd
+        cv2.fillPoly(mask, [poly], 255, cv2.LINE_8, SHIFT_BITS)
+    return mask
+
+
+def marking_mask(
+    road: RoadGeometry,
+    camera_from_global: RigidTransform,
+    intrinsic: np.ndarray,
+    size_px: tuple[int, int],
+    near_m: float,
+    range_m: float,
+) -> np.ndarray:
+    """(H, W) uint8, 255 on the painted lane markings nearer than `range_m` to the camera."""
+    width_px, height_px = size_px
+    mask = np.zeros((height_px, width_px), np.uint8)
+    for marking in road.markings:  # one fill per marking: its quads only share edges, so even-odd filling is exact
+        quads = cached_marking_quads(marking)
+        if not len(quads):
+            continue
+        cam = camera_from_global.apply(quads.reshape(-1, 3)).reshape(-1, 4, 3)
+        z = cam[..., 2]
+        near_enough = np.einsum("qk,qk->q", cam[:, 0], cam[:, 0]) < range_m * range_m
+        in_front = z.min(axis=1) >= near_m
+        crossing = near_enough & ~in_front & (z.max(axis=1) >= near_m)
+        whole = cam[near_enough & in_front]
+        projected = list(_fixed_point(project_polygon(whole, intrinsic)))
+        projected += _project_clipped(list(cam[crossing]), intrinsic, near_m)
+        if projected:
+            cv2.fillPoly(mask, projected, 255, cv2.LINE_8, SHIFT_BITS)
+    return mask

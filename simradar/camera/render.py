@@ -1,0 +1,92 @@
+"""Render one camera frame of a WorldSnapshot: RGB, exact depth along the optical axis and instance ids.
+
+Per frame (what is constant per camera comes from `background.camera_constants`):
+  1. RGB = the shaded background (sky, off-road ground), then the road and its markings from their polygons;
+  2. inverse-depth buffer = the ground plane's, then every visible box face depth-tested into it, writing its
+     colours and instance id where it is nearest (raster.py: a true z-buffer, independent of drawing order);
+  3. depth = 1 / inverse depth (0 where nothing), then the frame's exposure and sensor noise.
+"""
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from simradar.camera.background import camera_constants
+from simradar.camera.config import CameraConfig
+from simradar.camera.faces import visible_faces
+from simradar.camera.ground import marking_mask, road_mask
+from simradar.camera.pinhole import camera_from_global
+from simradar.camera.raster import face_polygons, rasterise
+from simradar.camera.shading import draw_light, face_colours
+from simradar.world import WorldSnapshot
+
+MAX_INSTANCE = int(np.iinfo(np.uint16).max)
+
+
+class InstanceIndexError(ValueError):
+    """`instance_index` lacks a box of the snapshot or maps it outside 1..65535."""
+
+
+@dataclass(frozen=True)
+class CameraFrame:
+    """One camera image with its exact truth, all (H, W) on the image's pixel grid."""
+
+    timestamp_us: int
+    rgb: np.ndarray  # (H, W, 3) uint8
+    depth_m: np.ndarray  # (H, W) float32 depth along the optical axis, 0 where no surface (sky)
+    instance: np.ndarray  # (H, W) uint16, 0 = none (ground, sky), else instance_index[box id]
+
+
+def _instance_values(ids: tuple[str, ...], instance_index: Mapping[str, int]) -> np.ndarray:
+    missing = [i for i in ids if i not in instance_index]
+    if missing:
+        raise InstanceIndexError(f"instance_index has no entry for box ids {missing[:5]} ({len(missing)} missing)")
+    values = np.array([instance_index[i] for i in ids], dtype=np.int64)
+    bad = (values < 1) | (values > MAX_INSTANCE)
+    if bad.any():
+        raise InstanceIndexError(f"instance_index values must be in 1..{MAX_INSTANCE}; box {ids[int(np.argmax(bad))]!r}")
+    return values
+
+
+def render_frame(
+    snapshot: WorldSnapshot, camera: CameraConfig, rng: np.random.Generator, instance_index: Mapping[str, int]
+) -> CameraFrame:
+    """Render `snapshot` as seen by `camera`; `rng` drives this frame's light, colour jitter and noise."""
+    const = camera_constants(camera)
+    render = camera.render
+    size = (camera.width_px, camera.height_px)
+    k = camera.intrinsic
+    to_camera = camera_from_global(snapshot.ego, camera)
+    boxes = snapshot.all_boxes
+    instances = _instance_values(boxes.ids, instance_index)
+    light = draw_light(render, boxes.is_vehicle, rng)
+    noise_dy, noise_dx = rng.integers(0, 1 + np.subtract(const.noise_tile.shape[:2], size[::-1])) if (
+        const.noise_tile is not None) else (0, 0)
+
+    # 1. Background and road.
+    rgb = const.background_rgb.copy()
+    cv2.copyTo(const.asphalt_rgb, road_mask(snapshot.road, to_camera, k, size, render.near_plane_m), rgb)
+    markings = marking_mask(snapshot.road, to_camera, k, size, render.near_plane_m, render.marking_range_m)
+    cv2.copyTo(const.marking_rgb, markings, rgb)
+
+    # 2. Boxes through the z-buffer (inverse depth: nearer is larger; the ground's is the start).
+    inverse_depth = const.ground_inverse_depth.copy()
+    instance = np.zeros(size[::-1], np.uint16)
+    faces = visible_faces(boxes, to_camera, k, size, render.near_plane_m)
+    polygons = face_polygons(faces, k, size, render.near_plane_m)
+    colours = face_colours(faces, boxes.color_rgb, light, render)[polygons.face]
+    values = instances[faces.box_index[polygons.face]]
+    rasterise(polygons, colours, values, inverse_depth, rgb, instance, const.u_px, const.v_px)
+
+    # 3. Depth, exposure, noise.
+    depth = cv2.divide(1.0, inverse_depth)  # 1 / 0 gives inf: sky, set to 0 next
+    cv2.threshold(depth, float(np.finfo(np.float32).max), 0.0, cv2.THRESH_TOZERO_INV, dst=depth)
+    if const.noise_tile is not None:  # one pass: exposure * rgb + noise (the tile's mean is taken off)
+        noise = const.noise_tile[noise_dy : noise_dy + size[1], noise_dx : noise_dx + size[0]]
+        cv2.addWeighted(rgb, light.exposure, noise, 1.0, -float(const.noise_offset_dn), dst=rgb)
+    else:
+        cv2.convertScaleAbs(rgb, dst=rgb, alpha=light.exposure)
+    return CameraFrame(snapshot.timestamp_us, rgb, depth, instance)

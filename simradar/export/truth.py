@@ -1,0 +1,49 @@
+"""Truth file contents: radar truth arrays (truth/RADAR_FRONT/*.npz), depth maps as PNG, annotation attributes."""
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from simradar.export.files import encode_png
+
+DEPTH_PNG_SCALE = 256.0  # KITTI depth convention: uint16 value = depth_m * 256, 0 = no surface
+RADAR_TRUTH_KEYS = (
+    "position_radar_m", "radial_velocity_mps", "radial_velocity_comp_mps", "kind", "instance_token", "moving",
+    "visible", "camera_token",
+)
+
+
+def depth_png(depth_m: np.ndarray) -> bytes:
+    """(H, W) depth along the optical axis in m (0 = no surface) -> uint16 PNG of round(depth * 256).
+
+    Surfaces map to at least 1 and saturate at 65535 (255.996 m); 0 stays "no surface".
+    """
+    depth = np.asarray(depth_m, dtype=np.float32)
+    scaled = depth * np.float32(DEPTH_PNG_SCALE) + np.float32(0.5)  # float32 is exact to 1/256 m up to 65535
+    np.clip(scaled, 1, np.iinfo(np.uint16).max, out=scaled)
+    scaled[~(depth > 0)] = 0
+    return encode_png(scaled.astype(np.uint16))
+
+
+def annotation_attribute(speed_mps: float, parked: bool, moving_threshold_mps: float) -> str:
+    """vehicle.moving above the threshold, else vehicle.parked for parked vehicles, else vehicle.stopped."""
+    if speed_mps > moving_threshold_mps:
+        return "vehicle.moving"
+    return "vehicle.parked" if parked else "vehicle.stopped"
+
+
+def radar_truth_arrays(sweep: Any, visible: np.ndarray, camera_token: str) -> dict[str, np.ndarray]:
+    """The arrays of a radar truth .npz, aligned with the sweep's points in pcd order; camera_token is 0-d."""
+    n = len(sweep.fields)
+    arrays = {
+        "position_radar_m": np.asarray(sweep.position_radar_m, dtype=np.float64).reshape(n, 3),
+        "radial_velocity_mps": np.asarray(sweep.radial_velocity_mps, dtype=np.float64).reshape(n),
+        "radial_velocity_comp_mps": np.asarray(sweep.radial_velocity_comp_mps, dtype=np.float64).reshape(n),
+        "kind": np.asarray(sweep.kind, dtype=np.uint8).reshape(n),
+        "instance_token": np.asarray(list(sweep.instance_token), dtype="<U64").reshape(n),
+        "moving": np.asarray(sweep.moving, dtype=bool).reshape(n),
+        "visible": np.asarray(visible, dtype=bool).reshape(n),
+        "camera_token": np.asarray(camera_token, dtype="<U32"),
+    }
+    return {key: arrays[key] for key in RADAR_TRUTH_KEYS}

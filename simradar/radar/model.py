@@ -1,0 +1,193 @@
+"""The analytic ARS 408-21 style radar: one `WorldSnapshot` in, one `RadarSweep` (pcd fields + exact truth) out.
+
+Steps (global frame unless named): 1. sensor pose and velocity from the ego and the mount; 2. scatterers on
+vehicles and scenery; 3. FOV zones in the radar frame; 4. BEV line of sight: hidden vehicle points may return
+under the blocker (kind 4), hidden scenery is dropped; 5. exact Doppler; 6. radar equation + Swerling I;
+7. multipath ghosts of vehicle detections, false alarms; 8. the strongest `max_detections`; 9. noise,
+quantisation and ARS 408 fields, detections sorted by measured range, ids 0..N-1.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from simradar.geometry import rigid_point_velocity
+from simradar.radar import artefacts, detection, doppler, fields, scatterers, visibility
+from simradar.radar.config import RadarConfig
+from simradar.world import KIND_CLUTTER, KIND_GHOST, KIND_SCENERY, KIND_UNDERBODY, KIND_VEHICLE, WorldSnapshot
+
+MOVING_SPEED_MPS = 0.2  # a body faster than this in the world is `moving`
+
+radial_velocity_mps = doppler.radial_velocity_mps
+
+
+@dataclass(frozen=True)
+class RadarSweep:
+    """One radar sweep: nuScenes pcd fields and, aligned row by row, the exact truth of every detection."""
+
+    timestamp_us: int
+    fields: np.ndarray  # (N,) structured, fields.RADAR_DTYPE (the 18 nuScenes fields in pcd order)
+    position_radar_m: np.ndarray  # (N, 3) true scatterer point before noise, radar frame (true z)
+    position_global_m: np.ndarray  # (N, 3) the same point in the global frame
+    radial_velocity_mps: np.ndarray  # (N,) true radial velocity relative to the moving sensor
+    radial_velocity_comp_mps: np.ndarray  # (N,) true ego-compensated radial velocity
+    kind: np.ndarray  # (N,) uint8 simradar.world KIND_*
+    instance_token: np.ndarray  # (N,) str: vehicle token for kinds 0 and 4, else ''
+    body_id: np.ndarray  # (N,) str: vehicle token or 'scenery/...' id; '' for clutter and ghosts
+    moving: np.ndarray  # (N,) bool: the body (a ghost's: its source) moves faster than 0.2 m/s in the world
+    point_velocity_global_mps: np.ndarray  # (N, 3) true velocity of the scatterer point (ghost: mirrored)
+    body_velocity_global_mps: np.ndarray  # (N, 3) velocity of the body's box centre (ghost: mirrored; clutter 0)
+    body_yaw_rate_radps: np.ndarray  # (N,) yaw rate of the body (ghost: mirrored sense; clutter 0)
+    snr_db: np.ndarray  # (N,) mean SNR of the detection from the radar equation
+    sensor_position_global_m: np.ndarray  # (3,)
+    sensor_yaw_global_rad: float
+    sensor_velocity_global_mps: np.ndarray  # (3,) velocity of the radar itself, including omega_ego x r
+
+    def __len__(self) -> int:
+        return len(self.kind)
+
+
+@dataclass(frozen=True)
+class _Points:
+    """Candidate detections being assembled (struct of arrays)."""
+
+    position_global_m: np.ndarray
+    point_velocity_global_mps: np.ndarray
+    body_velocity_global_mps: np.ndarray
+    body_yaw_rate_radps: np.ndarray
+    rcs_dbsm: np.ndarray
+    kind: np.ndarray
+    body: np.ndarray  # index into snapshot.all_boxes, -1 for none
+
+    def take(self, idx: np.ndarray) -> "_Points":
+        return _Points(*(getattr(self, f)[idx] for f in self.__dataclass_fields__))
+
+    @staticmethod
+    def concatenate(parts: "list[_Points]") -> "_Points":
+        return _Points(*(np.concatenate([getattr(p, f) for p in parts]) for f in _Points.__dataclass_fields__))
+
+
+def _surface_points(snapshot: WorldSnapshot, radar: RadarConfig, sensor_global: np.ndarray, rng) -> _Points:
+    """Scatterers of vehicles then scenery, with true point and body velocities."""
+    boxes = snapshot.all_boxes
+    n_veh = len(snapshot.vehicles)
+    cell = np.radians(radar.azimuth_cell_deg)
+    common = dict(
+        sensor_position_global_m=sensor_global, azimuth_cell_rad=cell, rcs_spread_db=radar.scatterer_rcs_spread_db,
+        face_aspect_exponent=radar.face_aspect_exponent, corner_gain_db=radar.corner_gain_db,
+        height_fraction=radar.scatterer_height_fraction, rng=rng,
+    )
+    veh = scatterers.box_scatterers(snapshot.vehicles, point_spacing_m=radar.vehicle_point_spacing_m,
+                                    max_points_per_box=radar.max_points_per_vehicle, **common)
+    sce = scatterers.box_scatterers(snapshot.scenery, point_spacing_m=radar.scenery_point_spacing_m,
+                                    max_points_per_box=radar.max_points_per_scenery, **common)
+    body = np.r_[veh.box_index, sce.box_index + n_veh].astype(int)
+    pos = np.concatenate([veh.position_global_m, sce.position_global_m])
+    kind = np.r_[np.full(len(veh), KIND_VEHICLE), np.full(len(sce), KIND_SCENERY)].astype(np.uint8)
+    vel_c, w = boxes.velocity_global_mps[body], boxes.yaw_rate_radps[body]
+    vel_p = rigid_point_velocity(pos, boxes.center_global_m[body], vel_c, w)
+    return _Points(pos, vel_p, vel_c, w, np.r_[veh.rcs_dbsm, sce.rcs_dbsm], kind, body)
+
+
+
+def _ghosts(pts: _Points, snapshot: WorldSnapshot, radar: RadarConfig, s_pos: np.ndarray, snr_of, rng):
+    """Detected multipath images of a share of the vehicle detections `pts`, mirrored across the nearest guardrail."""
+    src = np.flatnonzero((pts.kind == KIND_VEHICLE) & (rng.random(len(pts.kind)) < radar.ghost_probability))
+    g_pos, (g_vel, g_body_vel), ok = artefacts.mirror_across_guardrails(
+        pts.position_global_m[src], (pts.point_velocity_global_mps[src], pts.body_velocity_global_mps[src]),
+        snapshot.road.guardrail_lines_global_m, s_pos, radar.ghost_max_guardrail_distance_m)
+    src, g_pos, g_vel, g_body_vel = src[ok], g_pos[ok], g_vel[ok], g_body_vel[ok]
+    ghosts = _Points(g_pos, g_vel, g_body_vel, -pts.body_yaw_rate_radps[src], pts.rcs_dbsm[src] - radar.ghost_loss_db,
+                     np.full(len(src), KIND_GHOST, np.uint8), pts.body[src])
+    g_snr = snr_of(ghosts)
+    seen = detection.detect(g_snr, radar, rng)
+    return ghosts.take(seen), g_snr[seen]
+
+
+def _clutter(radar: RadarConfig, radar_to_global, s_pos: np.ndarray, rng):
+    """False alarms: their point velocity is chosen so that its radial part is the apparent compensated one."""
+    cl = artefacts.clutter(radar, rng)
+    pos = radar_to_global.apply(cl.position_radar_m)
+    vel = doppler.line_of_sight(pos, s_pos) * cl.radial_velocity_comp_mps[:, None]
+    k = len(pos)
+    points = _Points(pos, vel, np.zeros((k, 3)), np.zeros(k), cl.rcs_dbsm, np.full(k, KIND_CLUTTER, np.uint8),
+                     np.full(k, -1))
+    r, az = detection.range_azimuth(cl.position_radar_m)
+    return points, detection.snr_db(cl.rcs_dbsm, r, detection.beam_gain_db(r, az, radar), radar)
+
+
+def simulate_sweep(snapshot: WorldSnapshot, radar: RadarConfig, rng: np.random.Generator) -> RadarSweep:
+    """Simulate the radar sweep at `snapshot.timestamp_us`; randomness only from `rng`."""
+    # 1. radar -> ego -> global; the sensor's own velocity (rigid on the ego).
+    radar_to_global = snapshot.ego.pose.compose(radar.extrinsic)
+    global_to_radar = radar_to_global.inverse()
+    s_pos = radar_to_global.translation_m
+    s_vel = doppler.sensor_velocity_global_mps(snapshot.ego, s_pos)
+    boxes = snapshot.all_boxes
+    n_veh = len(snapshot.vehicles)
+
+    # 2-3. scatterers inside the field of view.
+    pts = _surface_points(snapshot, radar, s_pos, rng)
+    r, az = detection.range_azimuth(global_to_radar.apply(pts.position_global_m))
+    pts = pts.take(np.isfinite(detection.beam_gain_db(r, az, radar)))
+
+    # 4. line of sight; under-body returns of hidden vehicle points.
+    own = np.where(pts.kind == KIND_VEHICLE, pts.body, -1)
+    hidden = visibility.hidden_by_vehicles(pts.position_global_m, own, s_pos, snapshot.vehicles)
+    underbody = hidden & (pts.kind == KIND_VEHICLE) & (rng.random(len(hidden)) < radar.underbody_probability)
+    kind = np.where(underbody, KIND_UNDERBODY, pts.kind).astype(np.uint8)
+    rcs = np.where(underbody, pts.rcs_dbsm - radar.underbody_loss_db, pts.rcs_dbsm)
+    pts = _Points(pts.position_global_m, pts.point_velocity_global_mps, pts.body_velocity_global_mps,
+                  pts.body_yaw_rate_radps, rcs, kind, pts.body).take(~hidden | underbody)
+
+    # 5-6. radar equation and detection of surface points.
+    def snr_of(points: _Points) -> np.ndarray:
+        rr, aa = detection.range_azimuth(global_to_radar.apply(points.position_global_m))
+        return detection.snr_db(points.rcs_dbsm, rr, detection.beam_gain_db(rr, aa, radar), radar)
+
+    snr = snr_of(pts)
+    seen = detection.detect(snr, radar, rng)
+    pts, snr = pts.take(seen), snr[seen]
+
+    # 7. multipath ghosts of vehicle detections; false alarms.
+    ghosts, g_snr = _ghosts(pts, snapshot, radar, s_pos, snr_of, rng)
+    clutter, c_snr = _clutter(radar, radar_to_global, s_pos, rng)
+
+    # 8. the strongest detections.
+    allp = _Points.concatenate([pts, ghosts, clutter])
+    all_snr = np.r_[snr, g_snr, c_snr]
+    keep = detection.strongest(all_snr, radar.max_detections)
+    allp, all_snr = allp.take(keep), all_snr[keep]
+
+    # 9. truth, measurement, fields; sorted by measured range.
+    pos_radar = global_to_radar.apply(allp.position_global_m)
+    v_rel = doppler.radial_velocity_mps(allp.position_global_m, allp.point_velocity_global_mps, s_pos, s_vel)
+    v_comp = doppler.radial_velocity_mps(allp.position_global_m, allp.point_velocity_global_mps, s_pos, np.zeros(3))
+    meas = artefacts.measure(pos_radar, v_rel, allp.rcs_dbsm, radar, rng)
+    order = np.argsort(np.hypot(meas.x_m, meas.y_m), kind="stable")
+    allp, all_snr, pos_radar = allp.take(order), all_snr[order], pos_radar[order]
+    v_rel, v_comp = v_rel[order], v_comp[order]
+    meas = artefacts.Measurement(*(getattr(meas, f)[order] for f in artefacts.Measurement.__dataclass_fields__))
+
+    has_body = allp.body >= 0
+    real_body = has_body & (allp.kind != KIND_GHOST)
+    ids = np.array(boxes.ids + ("",), dtype=object)[np.where(has_body, allp.body, len(boxes))]
+    is_vehicle_body = has_body & (allp.body < n_veh)
+    body_speed = np.linalg.norm(allp.body_velocity_global_mps[:, :2], axis=1)
+    stopped = is_vehicle_body & real_body & (body_speed <= MOVING_SPEED_MPS)
+    stopped &= np.array([i not in snapshot.parked_ids for i in ids], dtype=bool)
+    rot = global_to_radar.rotation
+    pcd = fields.build_fields(meas, allp.kind, rot @ s_vel, allp.point_velocity_global_mps @ rot.T, stopped, radar, rng)
+    instance = np.where(is_vehicle_body & real_body, ids, "").astype(str)
+    body_id = np.where(real_body, ids, "").astype(str)
+    return RadarSweep(
+        timestamp_us=int(snapshot.timestamp_us), fields=pcd, position_radar_m=pos_radar,
+        position_global_m=allp.position_global_m, radial_velocity_mps=v_rel, radial_velocity_comp_mps=v_comp,
+        kind=allp.kind.astype(np.uint8), instance_token=instance, body_id=body_id,
+        moving=body_speed > MOVING_SPEED_MPS, point_velocity_global_mps=allp.point_velocity_global_mps,
+        body_velocity_global_mps=allp.body_velocity_global_mps, body_yaw_rate_radps=allp.body_yaw_rate_radps,
+        snr_db=all_snr, sensor_position_global_m=s_pos,
+        sensor_yaw_global_rad=float(np.arctan2(radar_to_global.rotation[1, 0], radar_to_global.rotation[0, 0])),
+        sensor_velocity_global_mps=s_vel,
+    )

@@ -1,0 +1,119 @@
+"""Radar scatterers: corners and face points on the sides of each box's footprint that face the sensor.
+
+A box's footprint (bottom face, global BEV) has four edges; an edge faces the sensor when the sensor lies on its
+outer side. Corners next to a facing edge are strong (dihedral) points; faces get points spaced by
+max(point spacing, range x azimuth cell), so objects get fewer points with range. Each box keeps at most
+ceil(visible perimeter / spacing) points, capped per class: posts and signs give one point, cars a few.
+Guardrails (long and continuous) give face points only, so segment joints do not double up.
+The box's RCS is shared among its points; face points lose RCS away from normal incidence.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from simradar.world import Boxes
+
+GUARDRAIL_CATEGORY = "static.guardrail"
+
+
+@dataclass(frozen=True)
+class Scatterers:
+    """M scatterer points on a set of boxes at one instant (global frame)."""
+
+    position_global_m: np.ndarray  # (M, 3)
+    box_index: np.ndarray  # (M,) int index into the Boxes they were drawn from
+    is_corner: np.ndarray  # (M,) bool
+    rcs_dbsm: np.ndarray  # (M,) RCS of this point this sweep (share of the box's RCS, aspect, spread)
+
+    def __len__(self) -> int:
+        return len(self.box_index)
+
+
+def _footprint_edges(boxes: Boxes) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(B, 4, 2) edge start corners, (B, 4, 2) edge vectors, (B, 4, 2) outward unit normals (global BEV).
+
+    Corners in `box_corners` order FL, FR, RR, RL (clockwise seen from above); edge k runs corner k -> k+1.
+    """
+    start = boxes.corners_global_m[:, 4:8, :2]
+    vec = np.roll(start, -1, axis=1) - start
+    length = np.linalg.norm(vec, axis=2, keepdims=True)
+    normal = np.stack([-vec[..., 1], vec[..., 0]], axis=-1) / np.maximum(length, 1e-9)
+    return start, vec, normal
+
+
+def _rank_within_groups(group: np.ndarray, key: np.ndarray) -> np.ndarray:
+    """(M,) 0-based rank of each element by ascending `key` among elements of the same `group`."""
+    order = np.lexsort((key, group))
+    g = group[order]
+    first = np.r_[0, np.flatnonzero(g[1:] != g[:-1]) + 1]
+    starts = np.repeat(first, np.diff(np.r_[first, len(g)]))
+    rank = np.empty(len(group), dtype=int)
+    rank[order] = np.arange(len(g)) - starts
+    return rank
+
+
+def box_scatterers(
+    boxes: Boxes,
+    sensor_position_global_m: np.ndarray,
+    point_spacing_m: float,
+    azimuth_cell_rad: float,
+    max_points_per_box: int,
+    rcs_spread_db: float,
+    face_aspect_exponent: float,
+    corner_gain_db: float,
+    height_fraction: tuple[float, float],
+    rng: np.random.Generator,
+) -> Scatterers:
+    """Scatterers of every box seen from a sensor at (3,) `sensor_position_global_m`; see the module docstring."""
+    n_boxes = len(boxes)
+    if n_boxes == 0:
+        return Scatterers(np.zeros((0, 3)), np.zeros(0, int), np.zeros(0, bool), np.zeros(0))
+    sensor_xy = np.asarray(sensor_position_global_m, dtype=float)[:2]
+    start, vec, normal = _footprint_edges(boxes)
+    length = np.linalg.norm(vec, axis=2)  # (B, 4)
+    mid = start + 0.5 * vec
+    facing = np.einsum("bkd,bkd->bk", sensor_xy - mid, normal) > 0  # (B, 4)
+    rng_centre = np.linalg.norm(boxes.center_global_m[:, :2] - sensor_xy, axis=1)
+    spacing = np.maximum(point_spacing_m, rng_centre * azimuth_cell_rad)  # (B,)
+
+    # Corners next to a facing edge (edge k ends at corner k+1, edge k-1 ends at corner k).
+    linear = np.array([c == GUARDRAIL_CATEGORY for c in boxes.category], dtype=bool)
+    corner_ok = (facing | np.roll(facing, 1, axis=1)) & ~linear[:, None]
+    cb, ck = np.nonzero(corner_ok)
+    corner_xy = start[cb, ck]
+
+    # Face points: a jittered point in each of n equal cells of a facing edge.
+    n_face = np.where(facing, np.ceil(length / spacing[:, None]).astype(int) - (~linear[:, None]), 0)
+    n_face = np.maximum(n_face, 0)
+    fb, fk = np.nonzero(n_face)
+    counts = n_face[fb, fk]
+    eb, ek = np.repeat(fb, counts), np.repeat(fk, counts)
+    cell = np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
+    t = (cell + rng.uniform(0.15, 0.85, len(cell))) / np.repeat(counts, counts)
+    face_xy = start[eb, ek] + t[:, None] * vec[eb, ek]
+
+    box_index = np.r_[cb, eb]
+    is_corner = np.r_[np.ones(len(cb), bool), np.zeros(len(eb), bool)]
+    xy = np.concatenate([corner_xy, face_xy])
+    edge_normal = np.concatenate([np.zeros((len(cb), 2)), normal[eb, ek]])
+
+    # Keep per box the nearest corners first, then face points in random order, up to the box's point budget.
+    dist = np.linalg.norm(xy - sensor_xy, axis=1)
+    key = np.where(is_corner, dist - 1e6, rng.random(len(xy)))
+    visible_perimeter = np.where(facing, length, 0.0).sum(axis=1)
+    budget = np.clip(np.ceil(visible_perimeter / spacing), 1, max_points_per_box).astype(int)
+    keep = _rank_within_groups(box_index, key) < budget[box_index]
+    box_index, is_corner, xy = box_index[keep], is_corner[keep], xy[keep]
+    edge_normal, dist = edge_normal[keep], dist[keep]
+
+    # Height on the box, RCS share, aspect loss of face points, per-sweep spread.
+    centre_z = boxes.center_global_m[box_index, 2]
+    height = boxes.size_wlh_m[box_index, 2]
+    z = centre_z - 0.5 * height + rng.uniform(height_fraction[0], height_fraction[1], len(xy)) * height
+    n_points = np.bincount(box_index, minlength=n_boxes)[box_index]
+    cos_inc = np.abs(np.einsum("md,md->m", edge_normal, sensor_xy - xy)) / np.maximum(dist, 1e-9)
+    aspect_db = np.where(is_corner, corner_gain_db, 10.0 * face_aspect_exponent * np.log10(np.maximum(cos_inc, 1e-3)))
+    rcs = boxes.rcs_dbsm[box_index] - 10.0 * np.log10(n_points) + aspect_db + rng.normal(0.0, rcs_spread_db, len(xy))
+    return Scatterers(np.column_stack([xy, z]), box_index, is_corner, rcs)

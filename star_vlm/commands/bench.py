@@ -1,0 +1,40 @@
+"""`star-vlm bench DATAROOT --version VERSION --out OUT`: the STAR-Bench QA sets of a nuScenes-format dataroot."""
+from __future__ import annotations
+
+import argparse
+import sys
+import warnings
+
+from star_vlm.config import DEFAULT_CONFIG, load_bench_config
+from star_vlm.qa.build import SkippedSampleWarning, build_bench
+
+HELP = "build STAR-Bench QA files (qa_radar/qa_anno/qa_ego.jsonl + images) from a nuScenes-format dataroot"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("dataroot", help="nuScenes-format dataroot (real nuScenes or a simradar export)")
+    parser.add_argument("--version", required=True, help="table folder, e.g. v1.0-mini, v1.0-trainval, v1.0-sim")
+    parser.add_argument("--out", required=True, help="output directory")
+    parser.add_argument("--config", default=str(DEFAULT_CONFIG), help="bench YAML (default: %(default)s)")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                        help="override a config key, e.g. --set occlusion.radius_px=40 (repeatable)")
+    parser.add_argument("--overwrite", action="store_true", help="replace the QA files of a non-empty --out")
+    parser.add_argument("--limit", type=int, default=None, help="use at most this many samples (quick runs)")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def _print_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    print(f"star-vlm bench: warning: {message}", file=sys.stderr)
+
+
+def main(args: argparse.Namespace) -> int:
+    cfg = load_bench_config(args.config, args.set)
+    with warnings.catch_warnings():
+        warnings.simplefilter("always", SkippedSampleWarning)
+        warnings.showwarning = _print_warning
+        summary = build_bench(args.dataroot, args.version, args.out, cfg, overwrite=args.overwrite,
+                              limit=args.limit, progress=not args.no_progress)
+    records = sum(summary["records"].values())
+    print(f"star-vlm bench: {summary['keyframes_used']} keyframes, {records} QA records, "
+          f"{summary['skipped']} samples skipped -> {args.out}", file=sys.stderr)
+    return 0

@@ -1,0 +1,44 @@
+"""`star-vlm score --qa FILE.jsonl --pred PRED.jsonl --out OUT`: metrics.json from any model's answers (no model)."""
+from __future__ import annotations
+
+import argparse
+
+HELP = "score a predictions JSONL against QA records (and optionally exact truth); no model needed"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--qa", required=True, action="append", help="QA JSONL file (repeatable)")
+    parser.add_argument("--pred", required=True, help='predictions JSONL: {"id": ..., "prediction": "..."}')
+    parser.add_argument("--out", required=True, help="output dir (metrics.json)")
+    parser.add_argument("--split", default="eval", help="records of this split ('all' for every split)")
+    parser.add_argument("--source", default="all", help="radar | anno | ego | all")
+    parser.add_argument("--truth", default=None, help="JSON {id: exact value} to score against truth too")
+    parser.add_argument("--allow-missing", action="store_true",
+                        help="count QA records without a prediction as unparseable instead of failing")
+
+
+def main(args: argparse.Namespace) -> int:
+    import json
+    from pathlib import Path
+
+    from star_vlm.errors import StarVLMError
+    from star_vlm.evaluate.metrics import score
+    from star_vlm.evaluate.records import read_predictions, read_qa_files, read_truth, select_split
+
+    every = read_qa_files(args.qa)
+    records = select_split(every, args.split, args.source)
+    predictions = read_predictions(args.pred)
+    known = {r.id for r in every}
+    unknown = [k for k in predictions if k not in known]
+    if unknown:
+        raise StarVLMError(f"{args.pred}: {len(unknown)} id(s) not in the QA file(s), e.g. {unknown[:3]}")
+    selected = {r.id for r in records}
+    predictions = {k: v for k, v in predictions.items() if k in selected}
+    truth = read_truth(args.truth) if args.truth else None
+    metrics = score(records, predictions, truth, allow_missing=args.allow_missing)
+    metrics["score"] = {"qa_files": args.qa, "predictions": args.pred, "split": args.split, "source": args.source}
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n", encoding="utf-8")
+    print(json.dumps(metrics["label"]["all"], indent=2))
+    return 0

@@ -1,0 +1,132 @@
+"""The STAR-Bench pipeline's typed configuration: one `BenchConfig` per `star-vlm bench` run, validated here only.
+
+Every section is a frozen `typedyaml.StrictModel`: an unknown or mistyped key is a `ConfigError` naming the file,
+the key and the valid choices. Defaults follow the paper (N = 30 px, tau = 0.3 m, IoU 0.3, query height 0.3 m,
+f_norm = 1000 px, arrow + coordinates) and the nuScenes devkit (radar filters, 1 m minimum depth).
+"""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Literal
+
+import pydantic
+
+from typedyaml import ConfigError, StrictModel, apply_overrides, load_yaml, validate
+
+DEFAULT_CONFIG = Path(__file__).resolve().parent.parent / "configs" / "bench" / "default.yaml"
+
+
+class RadarSection(StrictModel):
+    """Which radar points are read for each keyframe."""
+
+    channel: str = "RADAR_FRONT"
+    filter: Literal["default", "all", "moving"] = "default"  # devkit defaults; no filter; dyn_prop 0, 2, 6 only
+    sweeps: int = pydantic.Field(1, ge=1, le=20)  # the keyframe sweep and the sweeps-1 before it (prev links)
+
+
+class ProjectionSection(StrictModel):
+    """Radar -> camera projection (the devkit's `map_pointcloud_to_image` rule)."""
+
+    camera_channel: str = "CAM_FRONT"
+    min_depth_m: float = pydantic.Field(1.0, ge=0.0)  # depth along the optical axis, camera frame
+    border_px: float = pydantic.Field(1.0, ge=0.0)  # keep b < u < W - b and b < v < H - b, as the devkit (b = 1)
+
+
+class OcclusionSection(StrictModel):
+    """The paper's nearest-neighbour occlusion filter on projected radar points (original image pixels)."""
+
+    mode: Literal["nearest", "any", "off"] = "nearest"
+    radius_px: float = pydantic.Field(30.0, gt=0.0)  # N
+    depth_margin_m: float = pydantic.Field(0.3, ge=0.0)  # tau
+
+
+class AnnoSection(StrictModel):
+    """STAR-Bench-anno: which boxes, the IoU filter and the query point."""
+
+    category_prefixes: tuple[str, ...] = ("vehicle.", "human.pedestrian.")
+    iou_threshold: float = pydantic.Field(0.3, gt=0.0, le=1.0)
+    query_height_m: float = pydantic.Field(0.3, ge=0.0)  # above the box bottom
+    moving_speed_threshold_mps: float = pydantic.Field(0.5, ge=0.0)  # used only when no attribute decides
+
+
+class EgoSection(StrictModel):
+    """Where the ego-velocity label comes from."""
+
+    source: Literal["auto", "poses", "can_bus"] = "auto"  # auto: CAN bus expansion when present, else poses
+
+
+class FramesSection(StrictModel):
+    """Temporal input: K consecutive camera frames ending at the keyframe."""
+
+    count: int = pydantic.Field(3, ge=1, le=32)  # K
+    stride: int = pydantic.Field(2, ge=1, le=12)  # camera sample_data steps between used frames
+    at_scene_start: Literal["skip", "repeat"] = "skip"  # too few previous frames: skip the keyframe or repeat the oldest
+
+
+class ImageSection(StrictModel):
+    """Focal-length unification and image encoding."""
+
+    f_norm_px: float = pydantic.Field(1000.0, gt=0.0)
+    jpeg_quality: int = pydantic.Field(95, ge=1, le=100)
+
+
+class MarkerSection(StrictModel):
+    """The red arrow whose tip is at the queried pixel, sizes at the working resolution."""
+
+    length_px: int = pydantic.Field(40, ge=6, le=400)
+    head_px: int = pydantic.Field(14, ge=3, le=200)
+    thickness_px: int = pydantic.Field(3, ge=1, le=20)
+    color_rgb: tuple[int, int, int] = (255, 0, 0)
+
+    @pydantic.model_validator(mode="after")
+    def _head_fits(self) -> "MarkerSection":
+        if self.head_px >= self.length_px:
+            raise ValueError(f"marker.head_px ({self.head_px}) must be below marker.length_px ({self.length_px})")
+        if any(not 0 <= c <= 255 for c in self.color_rgb):
+            raise ValueError(f"marker.color_rgb must be three values in 0..255, got {self.color_rgb}")
+        return self
+
+
+class PromptSection(StrictModel):
+    """Question wording and which tasks are written."""
+
+    pixel_reference: Literal["arrow_and_coords", "arrow", "coords"] = "arrow_and_coords"
+    tasks: tuple[Literal["motion", "radial_velocity", "ego_velocity"], ...] = (
+        "motion",
+        "radial_velocity",
+        "ego_velocity",
+    )
+    sources: tuple[Literal["radar", "anno"], ...] = ("radar", "anno")
+
+
+class SplitSection(StrictModel):
+    """Train / eval split: nuScenes rule for real versions, by scene with a seed for others."""
+
+    mode: Literal["auto", "nuscenes", "by_scene"] = "auto"
+    seed: int = 0
+    eval_fraction: float = pydantic.Field(0.2, ge=0.0, le=1.0)
+
+
+class BenchConfig(StrictModel):
+    """A whole `star-vlm bench` run."""
+
+    radar: RadarSection = RadarSection()
+    projection: ProjectionSection = ProjectionSection()
+    occlusion: OcclusionSection = OcclusionSection()
+    anno: AnnoSection = AnnoSection()
+    ego: EgoSection = EgoSection()
+    frames: FramesSection = FramesSection()
+    image: ImageSection = ImageSection()
+    marker: MarkerSection = MarkerSection()
+    prompt: PromptSection = PromptSection()
+    split: SplitSection = SplitSection()
+
+
+def load_bench_config(path: str | Path = DEFAULT_CONFIG, overrides: list[str] | None = None) -> BenchConfig:
+    """Load a bench YAML and `key.path=value` overrides into a validated BenchConfig."""
+    path = Path(path)
+    data = load_yaml(path)
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path}: expected a mapping at the top level, got {type(data).__name__}")
+    data = apply_overrides(data, list(overrides or []), f"{path} (--set)")
+    return validate(BenchConfig, data, str(path))

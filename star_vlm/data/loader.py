@@ -1,0 +1,199 @@
+"""One `KeyframeRecord` per sample, read through the nuScenes devkit's tables exactly as for real nuScenes.
+
+A problem confined to one sample (no CAM_FRONT, truncated pcd, missing image, NaN in a cloud, ...) raises
+`SampleError`; the caller counts and reports it. Problems with the whole dataroot raise StarVLMError earlier.
+"""
+from __future__ import annotations
+
+from collections.abc import Iterator
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+from nuscenes.nuscenes import NuScenes
+from pyquaternion import Quaternion
+
+from star_vlm.config import BenchConfig
+from star_vlm.data.can_bus import can_pose_path, can_velocity_at, load_can_velocity
+from star_vlm.data.pcd import read_radar_pcd
+from star_vlm.data.records import Annotations, CameraFrame, KeyframeRecord, RadarSweep
+from star_vlm.data.tables import get_record, transform_matrix
+from star_vlm.errors import StarVLMError
+
+
+class SampleError(StarVLMError):
+    """One sample cannot be used; the message names the file or field. The run skips it and counts it."""
+
+
+@dataclass(frozen=True)
+class SkippedSample:
+    sample_token: str
+    reason: str
+
+
+def ordered_samples(nusc: NuScenes) -> list[tuple[dict, dict]]:
+    """(scene, sample) pairs: scenes by name, samples by timestamp."""
+    scenes = {s["token"]: s for s in nusc.scene}
+    pairs = [(scenes[s["scene_token"]], s) for s in nusc.sample if s["scene_token"] in scenes]
+    return sorted(pairs, key=lambda p: (p[0]["name"], p[1]["timestamp"], p[1]["token"]))
+
+
+def _pose(nusc: NuScenes, sd: dict) -> np.ndarray:
+    pose = get_record(nusc, "ego_pose", sd["ego_pose_token"], f"sample_data {sd['token']}")
+    return transform_matrix(pose["translation"], pose["rotation"])
+
+
+def _calibration(nusc: NuScenes, sd: dict) -> dict:
+    return get_record(nusc, "calibrated_sensor", sd["calibrated_sensor_token"], f"sample_data {sd['token']}")
+
+
+def camera_frame(nusc: NuScenes, token: str) -> CameraFrame:
+    sd = get_record(nusc, "sample_data", token, "a camera chain")
+    path = Path(nusc.dataroot) / sd["filename"]
+    if not path.is_file():
+        raise SampleError(f"{path}: camera image not found (sample_data {token})")
+    cs = _calibration(nusc, sd)
+    intrinsic = np.asarray(cs.get("camera_intrinsic") or [], dtype=float)
+    if intrinsic.shape != (3, 3) or not np.isfinite(intrinsic).all() or intrinsic[0, 0] <= 0:
+        raise SampleError(f"calibrated_sensor {cs['token']}: field 'camera_intrinsic' is not a valid 3x3 matrix")
+    width, height = int(sd.get("width") or 0), int(sd.get("height") or 0)
+    if width <= 0 or height <= 0:
+        raise SampleError(f"sample_data {token}: fields 'width'/'height' must be positive, got {width}x{height}")
+    return CameraFrame(token, str(path), int(sd["timestamp"]), width, height, intrinsic,
+                       transform_matrix(cs["translation"], cs["rotation"]), _pose(nusc, sd))
+
+
+def temporal_tokens(nusc: NuScenes, camera_token: str, count: int, stride: int, at_scene_start: str) -> list[str]:
+    """K camera tokens ending at camera_token, oldest first, `stride` prev links apart."""
+    tokens = [camera_token]
+    current = camera_token
+    while len(tokens) < count:
+        for _ in range(stride):
+            prev = get_record(nusc, "sample_data", current, "a prev link")["prev"]
+            if not prev:
+                break
+            current = prev
+        else:
+            tokens.append(current)
+            continue
+        if at_scene_start == "skip":
+            raise SampleError(f"sample_data {camera_token}: only {len(tokens)} of {count} camera frames before the "
+                              f"keyframe at stride {stride} (frames.at_scene_start=skip)")
+        tokens.extend([tokens[-1]] * (count - len(tokens)))
+    return tokens[::-1]
+
+
+def radar_sweeps(nusc: NuScenes, radar_token: str, cfg: BenchConfig) -> tuple[RadarSweep, ...]:
+    sweeps = []
+    token = radar_token
+    while token and len(sweeps) < cfg.radar.sweeps:
+        sd = get_record(nusc, "sample_data", token, "a radar chain")
+        path = Path(nusc.dataroot) / sd["filename"]
+        try:
+            points, rows = read_radar_pcd(path, cfg.radar.filter)
+        except StarVLMError as exc:
+            raise SampleError(str(exc)) from None
+        cs = _calibration(nusc, sd)
+        sweeps.append(RadarSweep(token, str(path), int(sd["timestamp"]), points, rows,
+                                 transform_matrix(cs["translation"], cs["rotation"]), _pose(nusc, sd)))
+        token = sd["prev"]
+    return tuple(sweeps)
+
+
+def annotations(nusc: NuScenes, sample: dict, cfg: BenchConfig) -> Annotations:
+    rows = []
+    for token in sample["anns"]:
+        ann = get_record(nusc, "sample_annotation", token, f"sample {sample['token']}")
+        if not ann["category_name"].startswith(tuple(cfg.anno.category_prefixes)):
+            continue
+        attrs = tuple(get_record(nusc, "attribute", a, f"sample_annotation {token}")["name"]
+                      for a in ann["attribute_tokens"])
+        rows.append((ann, attrs, Quaternion(ann["rotation"]).rotation_matrix, nusc.box_velocity(token)))
+    rows.sort(key=lambda r: r[0]["token"])
+    m = len(rows)
+    return Annotations(
+        tokens=tuple(r[0]["token"] for r in rows),
+        instance_tokens=tuple(r[0]["instance_token"] for r in rows),
+        categories=tuple(r[0]["category_name"] for r in rows),
+        attributes=tuple(r[1] for r in rows),
+        center_global_m=np.array([r[0]["translation"] for r in rows], dtype=float).reshape(m, 3),
+        size_wlh_m=np.array([r[0]["size"] for r in rows], dtype=float).reshape(m, 3),
+        rotation_global=np.array([r[2] for r in rows], dtype=float).reshape(m, 3, 3),
+        velocity_global_mps=np.array([r[3] for r in rows], dtype=float).reshape(m, 3),
+    )
+
+
+def pose_velocities(nusc: NuScenes, camera: CameraFrame) -> tuple[np.ndarray, np.ndarray]:
+    """(ego-origin velocity in the ego frame, camera-origin velocity in the global frame) at the camera time, m/s.
+
+    Finite differences of the ego poses of the camera's prev and next sample_data (centred where both exist).
+    """
+    sd = get_record(nusc, "sample_data", camera.token, "the keyframe")
+    if not sd["prev"] and not sd["next"]:
+        raise SampleError(f"sample_data {camera.token}: no prev/next camera frame to difference ego poses")
+    here = (camera.timestamp_us, camera.global_from_ego)
+    first = camera_frame_pose(nusc, sd["prev"]) if sd["prev"] else here
+    last = camera_frame_pose(nusc, sd["next"]) if sd["next"] else here
+    dt_s = 1e-6 * (last[0] - first[0])
+    if dt_s <= 0:
+        raise SampleError(f"sample_data {camera.token}: neighbouring camera timestamps do not increase")
+    cam_offset = np.append(camera.ego_from_camera[:3, 3], 1.0)
+    v_ego_global = (last[1][:3, 3] - first[1][:3, 3]) / dt_s
+    v_cam_global = ((last[1] @ cam_offset)[:3] - (first[1] @ cam_offset)[:3]) / dt_s
+    return camera.global_from_ego[:3, :3].T @ v_ego_global, v_cam_global
+
+
+def camera_frame_pose(nusc: NuScenes, token: str) -> tuple[int, np.ndarray]:
+    sd = get_record(nusc, "sample_data", token, "a camera chain")
+    return int(sd["timestamp"]), _pose(nusc, sd)
+
+
+@lru_cache(maxsize=4)
+def _can_stream(path: Path) -> tuple[np.ndarray, np.ndarray]:
+    return load_can_velocity(path)
+
+
+def ego_velocity(nusc: NuScenes, scene_name: str, camera: CameraFrame, from_poses: np.ndarray,
+                 source: str) -> tuple[np.ndarray, str]:
+    """Ego-frame velocity at the camera time and which source gave it ('can_bus' or 'poses')."""
+    if source == "poses":
+        return from_poses, "poses"
+    path = can_pose_path(nusc.dataroot, scene_name)
+    if path.is_file():
+        vel = can_velocity_at(*_can_stream(path), camera.timestamp_us)
+        if vel is not None:
+            return vel, "can_bus"
+    if source == "can_bus":
+        raise SampleError(f"{path}: no CAN bus pose message near camera time {camera.timestamp_us} (ego.source=can_bus)")
+    return from_poses, "poses"
+
+
+def load_keyframe(nusc: NuScenes, scene: dict, sample: dict, cfg: BenchConfig) -> KeyframeRecord:
+    """The KeyframeRecord of one sample; SampleError if it cannot be used."""
+    for channel in (cfg.projection.camera_channel, cfg.radar.channel):
+        if channel not in sample["data"]:
+            raise SampleError(f"{Path(nusc.dataroot) / nusc.version / 'sample.json'}: sample {sample['token']} has no "
+                              f"'{channel}' in field 'data'")
+    cam_token = sample["data"][cfg.projection.camera_channel]
+    camera = camera_frame(nusc, cam_token)
+    tokens = temporal_tokens(nusc, cam_token, cfg.frames.count, cfg.frames.stride, cfg.frames.at_scene_start)
+    frames = tuple(camera if t == cam_token else camera_frame(nusc, t) for t in tokens)
+    v_ego_poses, v_cam_global = pose_velocities(nusc, camera)
+    v_ego, source = ego_velocity(nusc, scene["name"], camera, v_ego_poses, cfg.ego.source)
+    return KeyframeRecord(
+        scene_token=scene["token"], scene_name=scene["name"], sample_token=sample["token"],
+        timestamp_us=int(sample["timestamp"]), camera=camera, frames=frames,
+        sweeps=radar_sweeps(nusc, sample["data"][cfg.radar.channel], cfg),
+        annotations=annotations(nusc, sample, cfg), ego_velocity_ego_mps=v_ego, ego_velocity_source=source,
+        camera_velocity_global_mps=v_cam_global,
+    )
+
+
+def iter_keyframes(nusc: NuScenes, cfg: BenchConfig) -> Iterator[KeyframeRecord | SkippedSample]:
+    """Every sample in order, as a KeyframeRecord or, if it cannot be used, a SkippedSample with the reason."""
+    for scene, sample in ordered_samples(nusc):
+        try:
+            yield load_keyframe(nusc, scene, sample, cfg)
+        except SampleError as exc:
+            yield SkippedSample(sample["token"], str(exc))

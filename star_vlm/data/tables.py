@@ -1,0 +1,57 @@
+"""Open a nuScenes-format dataroot with the devkit, checking first what the devkit would only assert about."""
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+from pathlib import Path
+
+import numpy as np
+from nuscenes.nuscenes import NuScenes
+from pyquaternion import Quaternion
+
+from star_vlm.errors import StarVLMError
+
+TABLES = (
+    "category", "attribute", "visibility", "instance", "sensor", "calibrated_sensor", "ego_pose", "log", "scene",
+    "sample", "sample_data", "sample_annotation", "map",
+)
+
+
+def open_nuscenes(dataroot: str | Path, version: str) -> NuScenes:
+    """The devkit's NuScenes object for DATAROOT/VERSION; StarVLMError naming the folder or table file if absent."""
+    root = Path(dataroot)
+    if not root.is_dir():
+        raise StarVLMError(f"{root}: dataroot is not a directory")
+    table_root = root / version
+    if not table_root.is_dir():
+        found = sorted(p.name for p in root.iterdir() if p.is_dir() and p.name.startswith("v1.0"))
+        raise StarVLMError(f"{table_root}: version folder '{version}' not found (version folders here: {found})")
+    for table in TABLES:
+        path = table_root / f"{table}.json"
+        if not path.is_file():
+            raise StarVLMError(f"{path}: nuScenes table '{table}' is missing")
+    try:
+        with contextlib.redirect_stdout(io.StringIO()):
+            return NuScenes(version=version, dataroot=str(root), verbose=False)
+    except json.JSONDecodeError as exc:
+        raise StarVLMError(f"{table_root}: a table is not valid JSON: {exc}") from None
+    except (KeyError, AssertionError, TypeError) as exc:
+        raise StarVLMError(f"{table_root}: tables are inconsistent (devkit: {type(exc).__name__}: {exc})") from None
+
+
+def transform_matrix(translation: list[float], rotation_wxyz: list[float]) -> np.ndarray:
+    """(4, 4) matrix taking child-frame points to the parent frame, from a nuScenes translation + quaternion."""
+    out = np.eye(4)
+    out[:3, :3] = Quaternion(rotation_wxyz).rotation_matrix
+    out[:3, 3] = np.asarray(translation, dtype=float)
+    return out
+
+
+def get_record(nusc: NuScenes, table: str, token: str, context: str) -> dict:
+    """nusc.get with a StarVLMError naming the table, the token and what referred to it."""
+    try:
+        return nusc.get(table, token)
+    except KeyError:
+        raise StarVLMError(f"{Path(nusc.dataroot) / nusc.version / (table + '.json')}: no record with token "
+                           f"'{token}' (referred to by {context})") from None

@@ -1,0 +1,118 @@
+"""Radar points -> camera pixels with the time-aware chain of the devkit's `map_pointcloud_to_image`.
+
+Frame changes, one matrix each (numbered as in the devkit):
+  1. radar -> ego at the radar time       (radar calibrated_sensor)
+  2. ego at the radar time -> global      (ego_pose of the radar sample_data)
+  3. global -> ego at the camera time     (inverse ego_pose of the camera sample_data)
+  4. ego at the camera time -> camera     (inverse camera calibrated_sensor)
+  5. camera -> pixels                     (intrinsic, divide by depth)
+Kept: depth > min_depth_m and border < u < W - border, border < v < H - border (the devkit's rule, border 1 px).
+Pure numpy, no I/O; arrays are (N, 3) points and (N, 2) pixels.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from star_vlm.data.records import CameraFrame, KeyframeRecord, RadarSweep
+
+
+def invert_rigid(matrix: np.ndarray) -> np.ndarray:
+    """Inverse of a (4, 4) rigid transform."""
+    out = np.eye(4)
+    rot = matrix[:3, :3]
+    out[:3, :3] = rot.T
+    out[:3, 3] = -rot.T @ matrix[:3, 3]
+    return out
+
+
+def camera_from_sensor(sensor_ego_from_sensor: np.ndarray, sensor_global_from_ego: np.ndarray,
+                       camera: CameraFrame) -> np.ndarray:
+    """(4, 4) transform of steps 1-4: sensor frame at its own time -> camera frame at the camera time."""
+    return (invert_rigid(camera.ego_from_camera) @ invert_rigid(camera.global_from_ego)
+            @ sensor_global_from_ego @ sensor_ego_from_sensor)
+
+
+def apply_transform(matrix: np.ndarray, points_m: np.ndarray) -> np.ndarray:
+    """(4, 4) transform applied to (N, 3) points."""
+    return points_m @ matrix[:3, :3].T + matrix[:3, 3]
+
+
+def pinhole(points_camera_m: np.ndarray, intrinsic: np.ndarray) -> np.ndarray:
+    """Step 5: (N, 3) camera-frame points -> (N, 2) pixels (u right, v down); depth must be non-zero."""
+    uvw = points_camera_m @ intrinsic.T
+    return uvw[:, :2] / uvw[:, 2:3]
+
+
+def in_image(uv_px: np.ndarray, depth_m: np.ndarray, width_px: int, height_px: int, min_depth_m: float,
+             border_px: float) -> np.ndarray:
+    """(N,) bool: in front by more than min_depth_m and strictly inside the image less a border."""
+    return ((depth_m > min_depth_m) & (uv_px[:, 0] > border_px) & (uv_px[:, 0] < width_px - border_px)
+            & (uv_px[:, 1] > border_px) & (uv_px[:, 1] < height_px - border_px))
+
+
+@dataclass(frozen=True)
+class ProjectedRadar:
+    """Radar points of a keyframe (all sweeps) that land in the camera image, one row per point."""
+
+    uv_px: np.ndarray  # (N, 2) pixels in the original image
+    depth_m: np.ndarray  # (N,) camera-frame z
+    points: np.ndarray  # (N, 18) radar-frame rows of the pcd (RADAR_COLUMNS)
+    pcd_row: np.ndarray  # (N,) row in the sweep's pcd
+    sweep_index: np.ndarray  # (N,) index into KeyframeRecord.sweeps (0 = keyframe sweep)
+
+
+def project_sweep(sweep: RadarSweep, camera: CameraFrame, min_depth_m: float = 1.0,
+                  border_px: float = 1.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(uv_px (N, 2), depth_m (N,), kept (N,) bool) for every point of one sweep."""
+    xyz = sweep.points[:, :3]
+    cam = apply_transform(camera_from_sensor(sweep.ego_from_radar, sweep.global_from_ego, camera), xyz)
+    depth = cam[:, 2]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        uv = pinhole(cam, camera.intrinsic)
+    kept = in_image(uv, depth, camera.width_px, camera.height_px, min_depth_m, border_px)
+    return uv, depth, kept
+
+
+def project_keyframe(record: KeyframeRecord, min_depth_m: float = 1.0, border_px: float = 1.0) -> ProjectedRadar:
+    """All sweeps of a keyframe projected into its camera; only the points inside the image are returned."""
+    parts = []
+    for i, sweep in enumerate(record.sweeps):
+        uv, depth, kept = project_sweep(sweep, record.camera, min_depth_m, border_px)
+        parts.append((uv[kept], depth[kept], sweep.points[kept], sweep.pcd_row[kept], np.full(kept.sum(), i)))
+    if not parts:
+        return ProjectedRadar(np.zeros((0, 2)), np.zeros(0), np.zeros((0, 18)), np.zeros(0, np.int64),
+                              np.zeros(0, np.int64))
+    return ProjectedRadar(*(np.concatenate(arrays) for arrays in zip(*parts)))
+
+
+def camera_from_global(camera: CameraFrame) -> np.ndarray:
+    """(4, 4) global -> camera frame at the camera time (steps 3-4)."""
+    return invert_rigid(camera.ego_from_camera) @ invert_rigid(camera.global_from_ego)
+
+
+def box_corners_m(center_m: np.ndarray, size_wlh_m: np.ndarray, rotation: np.ndarray) -> np.ndarray:
+    """(M, 8, 3) corners of boxes (devkit `Box.corners` order: x along length, y along width, z up)."""
+    signs = np.array([[1, 1, 1], [1, -1, 1], [1, -1, -1], [1, 1, -1],
+                      [-1, 1, 1], [-1, -1, 1], [-1, -1, -1], [-1, 1, -1]], dtype=float)  # (8, 3)
+    half_lwh = 0.5 * size_wlh_m[:, [1, 0, 2]]  # (M, 3)
+    local = signs[None, :, :] * half_lwh[:, None, :]  # (M, 8, 3)
+    return np.einsum("mij,mkj->mki", rotation, local) + center_m[:, None, :]
+
+
+def project_boxes(corners_global_m: np.ndarray, camera: CameraFrame, near_m: float = 0.1) -> tuple[np.ndarray, np.ndarray]:
+    """(xyxy (M, 4) pixel boxes of the corners in front of the camera, clipped to the image; valid (M,) bool)."""
+    m = len(corners_global_m)
+    cam = apply_transform(camera_from_global(camera), corners_global_m.reshape(-1, 3)).reshape(m, 8, 3)
+    front = cam[..., 2] > near_m  # (M, 8)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        uv = pinhole(cam.reshape(-1, 3), camera.intrinsic).reshape(m, 8, 2)
+    big = np.inf
+    lo = np.where(front[..., None], uv, big).min(axis=1)  # (M, 2)
+    hi = np.where(front[..., None], uv, -big).max(axis=1)
+    size = np.array([camera.width_px, camera.height_px], dtype=float)
+    lo, hi = np.clip(lo, 0, size), np.clip(hi, 0, size)
+    xyxy = np.concatenate([lo, hi], axis=1) if m else np.zeros((0, 4))
+    valid = front.any(axis=1) & (xyxy[:, 2] > xyxy[:, 0]) & (xyxy[:, 3] > xyxy[:, 1])
+    return np.where(valid[:, None], xyxy, 0.0), valid

@@ -1,0 +1,77 @@
+"""Images of the QA records at the working resolution: plain frames (written once each) and marked keyframe copies.
+
+All paths returned are relative to the output directory. Files are written atomically (temporary name + rename).
+"""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from star_vlm.config import BenchConfig
+from star_vlm.data.loader import SampleError
+from star_vlm.data.records import CameraFrame
+from star_vlm.qa.focal import FocalMap, focal_map, resize_to_working
+from star_vlm.qa.marker import draw_arrow
+
+
+def write_bytes_atomic(path: Path, data: bytes) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_bytes(data)
+    os.replace(tmp, path)
+
+
+class ImageStore:
+    """Reads camera frames, resizes them to f_norm, draws markers and writes JPEGs under OUT/images/."""
+
+    def __init__(self, out_dir: Path, cfg: BenchConfig):
+        self.out_dir = Path(out_dir)
+        self.cfg = cfg
+        self._written: set[str] = set()
+        self._cache: tuple[str, np.ndarray] | None = None  # the last working image (RGB), by camera token
+
+    def focal(self, frame: CameraFrame) -> FocalMap:
+        return focal_map(frame.intrinsic[0, 0], frame.width_px, frame.height_px, self.cfg.image.f_norm_px)
+
+    def working_image(self, frame: CameraFrame) -> np.ndarray:
+        """(H', W', 3) uint8 RGB at the working resolution; SampleError naming the file if unreadable."""
+        if self._cache and self._cache[0] == frame.token:
+            return self._cache[1]
+        bgr = cv2.imread(frame.path, cv2.IMREAD_COLOR)
+        if bgr is None:
+            raise SampleError(f"{frame.path}: camera image missing or not decodable (sample_data {frame.token})")
+        if bgr.shape[:2] != (frame.height_px, frame.width_px):
+            raise SampleError(f"{frame.path}: image is {bgr.shape[1]}x{bgr.shape[0]}, sample_data {frame.token} "
+                              f"fields 'width'/'height' say {frame.width_px}x{frame.height_px}")
+        rgb = resize_to_working(cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB), self.focal(frame))
+        self._cache = (frame.token, rgb)
+        return rgb
+
+    def _encode(self, rgb: np.ndarray) -> bytes:
+        """JPEG without chroma subsampling: 4:2:0 would smear the thin red arrow tip into its neighbours."""
+        ok, buf = cv2.imencode(".jpg", cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR),
+                               [cv2.IMWRITE_JPEG_QUALITY, self.cfg.image.jpeg_quality,
+                                cv2.IMWRITE_JPEG_SAMPLING_FACTOR, cv2.IMWRITE_JPEG_SAMPLING_FACTOR_444])
+        if not ok:
+            raise SampleError("JPEG encoding failed")
+        return buf.tobytes()
+
+    def plain(self, frame: CameraFrame) -> str:
+        """Relative path of the unmarked working-resolution frame (written on first use)."""
+        rel = f"images/frames/{frame.token}.jpg"
+        if rel not in self._written:
+            write_bytes_atomic(self.out_dir / rel, self._encode(self.working_image(frame)))
+            self._written.add(rel)
+        return rel
+
+    def marked(self, frame: CameraFrame, pixel: tuple[int, int], name: str) -> str:
+        """Relative path of a copy of the keyframe with the red arrow's tip at the working-resolution pixel."""
+        rel = f"images/marked/{frame.token}/{name}.jpg"
+        if rel not in self._written:
+            image = draw_arrow(self.working_image(frame), pixel, self.cfg.marker)
+            write_bytes_atomic(self.out_dir / rel, self._encode(image))
+            self._written.add(rel)
+        return rel

@@ -1,0 +1,64 @@
+"""Field of view, radar equation, Swerling I probability and the detection cap, against closed forms."""
+import numpy as np
+import pytest
+from radar_scenes import boxes, ego, snapshot
+
+from simradar.radar.config import RadarConfig
+from simradar.radar.detection import detection_probability
+from simradar.radar.model import simulate_sweep
+from test_radar_doppler import MOUNT_X_M, QUIET
+
+
+def _post(i, range_m, bearing_deg, rcs=40.0):
+    b = np.radians(bearing_deg)
+    return dict(id=f"scenery/post/{i}", category="static.post", size=(0.01, 0.01, 1.0), rcs=rcs,
+                center=(MOUNT_X_M + range_m * np.cos(b), range_m * np.sin(b), 0.5))
+
+
+@pytest.mark.parametrize(
+    "range_m, bearing_deg, inside",
+    [(30, 30, True), (100, 30, False), (100, 5, True), (240, 7, True), (240, 12, False), (260, 0, False),
+     (15, 55, True), (30, 55, False), (15, 65, False), (60, -40, True), (75, -40, False)],
+)
+def test_field_of_view_zones(range_m, bearing_deg, inside):
+    snap = snapshot(ego(10.0), scenery=boxes([_post(0, range_m, bearing_deg)]))
+    sw = simulate_sweep(snap, RadarConfig(**QUIET), np.random.default_rng(0))
+    assert (len(sw) == 1) is inside
+
+
+def test_swerling_closed_form():
+    pfa = 1e-6
+    assert detection_probability(np.array([0.0]), pfa)[0] == pytest.approx(np.sqrt(pfa))  # SNR 1 -> Pfa^(1/2)
+    assert detection_probability(np.array([-np.inf]), pfa)[0] == pytest.approx(pfa)
+    p = detection_probability(np.array([0.0, 10.0, 20.0, 30.0]), pfa)
+    assert np.all(np.diff(p) > 0) and p[-1] > 0.98
+
+
+def test_detection_rate_falls_with_range_as_radar_equation_says():
+    cfg = RadarConfig(**{**QUIET, "reference_snr_db": 5.0, "corner_gain_db": 0.0})
+    ranges = np.array([90.0, 140.0, 190.0, 240.0])
+    posts = boxes([_post(i, r, 0.0, rcs=15.0) for i, r in enumerate(ranges)])
+    snap = snapshot(ego(10.0), scenery=posts)
+    n = 400
+    hits = np.zeros(len(ranges))
+    rng = np.random.default_rng(7)
+    for _ in range(n):
+        sw = simulate_sweep(snap, cfg, rng)
+        for i in range(len(ranges)):
+            hits[i] += f"scenery/post/{i}" in set(sw.body_id)
+    snr = 5.0 + 15.0 - 40 * np.log10(ranges / 100.0)  # zone gain 0 and no edge loss on boresight
+    expected = (1e-6) ** (1.0 / (1.0 + 10 ** (snr / 10)))
+    rate = hits / n
+    assert np.all(np.diff(rate) < 0)
+    tolerance = 4 * np.sqrt(expected * (1 - expected) / n) + 0.01  # 4 sigma of a binomial rate
+    assert np.all(np.abs(rate - expected) <= tolerance), (rate, expected)
+
+
+def test_max_detections_keeps_the_strongest():
+    rows = [_post(i, 20.0 + i, (i % 9) - 4.0, rcs=float(i)) for i in range(30)]
+    cfg = RadarConfig(**{**QUIET, "max_detections": 10, "corner_gain_db": 0.0})
+    sw = simulate_sweep(snapshot(ego(5.0), scenery=boxes(rows)), cfg, np.random.default_rng(0))
+    assert len(sw) == 10
+    # SNR = ref + rcs_i - 40 log10(R_i): rcs grows 1 dB per post, the range loss < 1 dB: the last 10 are strongest.
+    assert set(sw.body_id) == {f"scenery/post/{i}" for i in range(20, 30)}
+    np.testing.assert_array_equal(sw.fields["id"], np.arange(10))

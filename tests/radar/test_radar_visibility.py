@@ -1,0 +1,55 @@
+"""BEV line of sight: hidden vehicles come back only as under-body returns; hidden scenery is dropped."""
+import numpy as np
+from radar_scenes import TRUCK_WLH_M, boxes, ego, snapshot
+
+from simradar.radar.config import RadarConfig
+from simradar.radar.model import simulate_sweep
+from simradar.radar.visibility import hidden_by_vehicles
+from simradar.world import KIND_UNDERBODY, KIND_VEHICLE
+from test_radar_doppler import QUIET
+
+
+def test_ray_through_a_square_is_blocked():
+    block = boxes([dict(id="b", center=(10.0, 0.0, 0.75), size=(2.0, 2.0, 1.5))])
+    pts = np.array([[20.0, 0.0, 0.5], [20.0, 5.0, 0.5], [9.0, 0.0, 0.5], [5.0, 0.0, 0.5], [10.0, 0.5, 0.5]])
+    # behind; beside (ray passes at y = 2.5 at x = 10); on the block's near face but owned by it; in front; inside
+    own = np.array([-1, -1, 0, -1, -1])
+    np.testing.assert_array_equal(hidden_by_vehicles(pts, own, np.zeros(3), block), [True, False, False, False, True])
+
+
+def _truck_and_car(underbody_probability):
+    truck = dict(id="truck", category="vehicle.truck", center=(20.0, 0.0, 1.8), size=TRUCK_WLH_M, rcs=20.0,
+                 velocity=(20.0, 0.0, 0.0))
+    car = dict(id="car", center=(45.0, 0.0, 0.75), velocity=(22.0, 0.0, 0.0))
+    post = dict(id="scenery/post/0", category="static.post", center=(60.0, 0.3, 0.5), size=(0.1, 0.1, 1.0), rcs=20.0)
+    cfg = RadarConfig(**{**QUIET, "underbody_probability": underbody_probability, "underbody_loss_db": 0.0})
+    return snapshot(ego(20.0), boxes([truck, car]), boxes([post])), cfg
+
+
+def test_car_behind_truck_gives_only_underbody_returns():
+    snap, cfg = _truck_and_car(1.0)
+    rng = np.random.default_rng(0)
+    sweeps = [simulate_sweep(snap, cfg, rng) for _ in range(5)]
+    car_kinds = np.concatenate([s.kind[s.body_id == "car"] for s in sweeps])
+    assert len(car_kinds) > 0 and set(car_kinds) == {KIND_UNDERBODY}
+    assert all(set(s.kind[s.body_id == "truck"]) == {KIND_VEHICLE} for s in sweeps)
+    assert not any("scenery/post/0" in s.body_id for s in sweeps)  # hidden scenery is dropped
+    # Under-body returns carry the car's true position and velocity.
+    s = sweeps[0]
+    car = s.body_id == "car"
+    assert np.all(np.abs(s.position_global_m[car, 0] - 45.0) <= 2.25 + 1e-9)
+    np.testing.assert_allclose(s.point_velocity_global_mps[car], [[22.0, 0.0, 0.0]] * int(car.sum()))
+    assert set(s.instance_token[car]) == {"car"}
+
+
+def test_car_behind_truck_is_silent_without_underbody():
+    snap, cfg = _truck_and_car(0.0)
+    sw = simulate_sweep(snap, cfg, np.random.default_rng(0))
+    assert "car" not in set(sw.body_id) and "truck" in set(sw.body_id)
+
+
+def test_car_beside_truck_is_seen_directly():
+    truck = dict(id="truck", category="vehicle.truck", center=(20.0, 0.0, 1.8), size=TRUCK_WLH_M)
+    car = dict(id="car", center=(45.0, 7.5, 0.75))
+    sw = simulate_sweep(snapshot(ego(20.0), boxes([truck, car])), RadarConfig(**QUIET), np.random.default_rng(0))
+    assert set(sw.kind[sw.body_id == "car"]) == {KIND_VEHICLE}
