@@ -107,6 +107,23 @@ class SplitSection(StrictModel):
     eval_fraction: float = pydantic.Field(0.2, ge=0.0, le=1.0)
 
 
+class PerturbationSection(StrictModel):
+    """Deliberate calibration errors of the radar used by the pipeline (stress sweeps); all zero = as recorded.
+
+    Applied when the loader reads each radar sweep: the radar -> ego calibration gets an extra yaw about the radar's
+    z axis and a translation added in the ego frame; with a time offset the pipeline takes the sweep as captured
+    `radar_time_offset_ms` later than its timestamp (ego pose interpolated along the radar's sample_data chain).
+    """
+
+    radar_yaw_error_deg: float = pydantic.Field(0.0, ge=-45.0, le=45.0)
+    radar_translation_error_m: tuple[float, float, float] = (0.0, 0.0, 0.0)  # ego frame
+    radar_time_offset_ms: float = pydantic.Field(0.0, ge=-500.0, le=500.0)
+
+    @property
+    def active(self) -> bool:
+        return bool(self.radar_yaw_error_deg or any(self.radar_translation_error_m) or self.radar_time_offset_ms)
+
+
 class BenchConfig(StrictModel):
     """A whole `star-vlm bench` run."""
 
@@ -120,6 +137,7 @@ class BenchConfig(StrictModel):
     marker: MarkerSection = MarkerSection()
     prompt: PromptSection = PromptSection()
     split: SplitSection = SplitSection()
+    perturbation: PerturbationSection = PerturbationSection()
 
 
 def load_bench_config(path: str | Path = DEFAULT_CONFIG, overrides: list[str] | None = None) -> BenchConfig:

@@ -116,3 +116,31 @@ def project_boxes(corners_global_m: np.ndarray, camera: CameraFrame, near_m: flo
     xyxy = np.concatenate([lo, hi], axis=1) if m else np.zeros((0, 4))
     valid = front.any(axis=1) & (xyxy[:, 2] > xyxy[:, 0]) & (xyxy[:, 3] > xyxy[:, 1])
     return np.where(valid[:, None], xyxy, 0.0), valid
+
+
+def perturb_extrinsic(ego_from_sensor: np.ndarray, yaw_error_rad: float, translation_error_m) -> np.ndarray:
+    """(4, 4) sensor -> ego with an extra yaw about the sensor's own z axis and a translation added in the ego frame."""
+    c, s = np.cos(yaw_error_rad), np.sin(yaw_error_rad)
+    yaw = np.eye(4)
+    yaw[:2, :2] = [[c, -s], [s, c]]
+    out = ego_from_sensor @ yaw
+    out[:3, 3] = out[:3, 3] + np.asarray(translation_error_m, dtype=float)
+    return out
+
+
+def interpolate_rigid(t_us: float, t0_us: float, m0: np.ndarray, t1_us: float, m1: np.ndarray) -> np.ndarray:
+    """(4, 4) pose at t_us, linear in translation and in yaw, between (t0, m0) and (t1, m1); extrapolates outside.
+
+    Pitch and roll are taken from the nearer pose (ground vehicles: they barely change over a sweep period).
+    """
+    a = 0.0 if t1_us == t0_us else (t_us - t0_us) / (t1_us - t0_us)
+    near = m0 if a < 0.5 else m1
+    yaw0, yaw1 = np.arctan2(m0[1, 0], m0[0, 0]), np.arctan2(m1[1, 0], m1[0, 0])
+    dyaw = (yaw1 - yaw0 + np.pi) % (2 * np.pi) - np.pi
+    yaw_near = np.arctan2(near[1, 0], near[0, 0])
+    delta = yaw0 + a * dyaw - yaw_near
+    c, s = np.cos(delta), np.sin(delta)
+    out = near.copy()
+    out[:3, :3] = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]) @ near[:3, :3]
+    out[:3, 3] = m0[:3, 3] + a * (m1[:3, 3] - m0[:3, 3])
+    return out

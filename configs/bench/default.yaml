@@ -38,3 +38,7 @@ split:
   mode: auto             # auto: nuscenes rule for v1.0-mini / v1.0-trainval, else by_scene
   seed: 0
   eval_fraction: 0.2
+perturbation:            # deliberate radar calibration errors for stress sweeps; zero = the dataset's calibration
+  radar_yaw_error_deg: 0.0
+  radar_translation_error_m: [0.0, 0.0, 0.0]   # ego frame
+  radar_time_offset_ms: 0.0                    # the pipeline takes each sweep as captured this much later

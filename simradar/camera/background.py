@@ -63,7 +63,8 @@ def camera_constants(camera: CameraConfig) -> CameraConstants:
     tile, offset = None, 0
     if sigma > 0:
         offset = int(np.ceil(3 * sigma))
-        noise = np.random.default_rng(NOISE_TILE_SEED).normal(offset, sigma, (h + NOISE_MARGIN_PX, w + NOISE_MARGIN_PX, 3))
+        shape = (h + NOISE_MARGIN_PX, w + NOISE_MARGIN_PX, 3)
+        noise = np.random.default_rng(NOISE_TILE_SEED).normal(offset, sigma, shape)
         tile = _image(np.clip(noise, 0, 2 * offset))
     ground_inv32 = ground_inv.astype(np.float32)
     for a in (ground_inv32, u, v):

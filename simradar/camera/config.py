@@ -13,7 +13,7 @@ class RenderConfig(StrictModel):
 
     near_plane_m: float = pydantic.Field(0.1, gt=0)  # faces are clipped to camera-frame z > near_plane_m
     haze_distance_m: float = pydantic.Field(700.0, gt=0)  # e-folding distance of the blend towards the horizon colour
-    marking_range_m: float = pydantic.Field(200.0, gt=0)  # lane markings farther than this from the camera are not drawn
+    marking_range_m: float = pydantic.Field(200.0, gt=0)  # lane markings farther from the camera are not drawn
     sun_azimuth_deg: float = 35.0  # direction the sunlight comes from, counter-clockwise from global +x
     sun_elevation_deg: float = pydantic.Field(50.0, gt=0, le=90)
     sun_jitter_deg: float = pydantic.Field(2.0, ge=0)  # per-frame std of the sun direction

@@ -75,7 +75,11 @@ def _project_clipped(polygons_camera_m: list[np.ndarray], intrinsic: np.ndarray,
 
 
 def road_mask(
-    road: RoadGeometry, camera_from_global: RigidTransform, intrinsic: np.ndarray, size_px: tuple[int, int], near_m: float
+    road: RoadGeometry,
+    camera_from_global: RigidTransform,
+    intrinsic: np.ndarray,
+    size_px: tuple[int, int],
+    near_m: float,
 ) -> np.ndarray:
     """(H, W) uint8, 255 where the road surface polygons cover the image."""
     width_px, height_px = size_px

@@ -21,7 +21,9 @@ def camera_from_global(ego: EgoState, camera: CameraConfig) -> RigidTransform:
 def project_global_points(
     points_global_m: np.ndarray, ego: EgoState, camera: CameraConfig
 ) -> tuple[np.ndarray, np.ndarray]:
-    """(N, 3) global points -> ((N, 2) pixel (u, v), (N,) depth along the optical axis in m; NaN pixels if depth <= 0)."""
+    """(N, 3) global points -> ((N, 2) pixels (u, v), (N,) depth along the optical axis, m).
+
+    Pixels are NaN where depth <= 0."""
     points_camera_m = camera_from_global(ego, camera).apply(np.asarray(points_global_m, dtype=float).reshape(-1, 3))
     return project_to_pixels(points_camera_m, camera.intrinsic)
 

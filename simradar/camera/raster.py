@@ -38,9 +38,11 @@ class FacePolygons:
 
 
 def project_polygon(points_camera_m: np.ndarray, intrinsic: np.ndarray) -> np.ndarray:
-    """(..., 3) camera-frame points with z > 0 -> (..., 2) pixels (u, v)."""
-    p = points_camera_m @ intrinsic.T
-    return p[..., :2] / p[..., 2:3]
+    """(..., 3) camera-frame points with z > 0 -> (..., 2) pixels (u, v) (written out: batched matmul is slow)."""
+    x, y, z = points_camera_m[..., 0], points_camera_m[..., 1], points_camera_m[..., 2]
+    u = (intrinsic[0, 0] * x + intrinsic[0, 1] * y) / z + intrinsic[0, 2]
+    v = intrinsic[1, 1] * y / z + intrinsic[1, 2]
+    return np.stack([u, v], axis=-1)
 
 
 def _padded(polygon_uv: np.ndarray) -> np.ndarray:
@@ -139,16 +141,14 @@ def _fill_each(polygons, idx, colour_rgb, instance_value, inverse_depth, rgb, in
         cv2.bitwise_and(nearer, mask, dst=nearer)
         cv2.copyTo(inv, nearer, zb)
         face_colours = colours[k]
+        paint = np.empty((*shape, 3), np.uint8)
+        cv2.rectangle(paint, (0, 0), (shape[1], shape[0]), face_colours[BODY], -1)  # far faster than numpy fill
         if has_details[k]:
-            paint = np.empty((*shape, 3), np.uint8)
-            paint[:] = face_colours[BODY]
             for code, poly in zip(codes[k].tolist(), details[k]):
                 if code:
                     cv2.fillConvexPoly(paint, poly, face_colours[code], cv2.LINE_8, SHIFT_BITS)
-            cv2.copyTo(paint, nearer, rgb[y0:y1, x0:x1])
-        else:
-            rgb[y0:y1, x0:x1][nearer.view(bool)] = face_colours[BODY]
-        instance[y0:y1, x0:x1][nearer.view(bool)] = values[k]
+        cv2.copyTo(paint, nearer, rgb[y0:y1, x0:x1])
+        cv2.copyTo(np.full(shape, values[k], np.uint16), nearer, instance[y0:y1, x0:x1])
 
 
 def _edge_functions(quads_uv: np.ndarray) -> np.ndarray:
@@ -162,8 +162,10 @@ def _edge_functions(quads_uv: np.ndarray) -> np.ndarray:
 
 def _inside(px: np.ndarray, py: np.ndarray, edges: np.ndarray) -> np.ndarray:
     """(P,) bool: pixel centres (px, py) inside (edges included) the quads with edge functions (P, 4, 3)."""
-    value = edges[..., 0] * px[:, None] + edges[..., 1] * py[:, None] + edges[..., 2]
-    return value.min(axis=1) >= 0
+    inside = np.ones(len(px), bool)
+    for k in range(4):
+        inside &= edges[:, k, 0] * px + edges[:, k, 1] * py + edges[:, k, 2] >= 0
+    return inside
 
 
 def _fill_small(polygons, idx, colour_rgb, instance_value, inverse_depth, rgb, instance) -> None:
@@ -173,22 +175,27 @@ def _fill_small(polygons, idx, colour_rgb, instance_value, inverse_depth, rgb, i
     x0, y0, x1, y1 = polygons.rect_px[idx].T
     w = x1 - x0
     count = w * (y1 - y0)
-    face = np.repeat(np.arange(len(idx)), count)  # (P,) position in idx of each candidate pixel
-    local = np.arange(len(face)) - np.repeat(np.cumsum(count) - count, count)
-    px, py = x0[face] + local % w[face], y0[face] + local // w[face]
-    a, b, c = polygons.inverse_depth_coef[idx][face].T
-    inv = (a * px + b * py + c).astype(np.float32)
-    keep = _inside(px, py, _edge_functions(polygons.body_uv[idx, :4])[face]) & (inv > -1)
+    per_pixel = lambda a: np.repeat(a, count, axis=0)  # noqa: E731  per-face values onto the face's pixels
+    face = per_pixel(np.arange(len(idx)))  # (P,) position in idx of each candidate pixel
+    local = np.arange(len(face)) - per_pixel(np.cumsum(count) - count)
+    width = per_pixel(w)
+    px, py = per_pixel(x0) + local % width, per_pixel(y0) + local // width
+    pxf, pyf = px.astype(float), py.astype(float)
+    coef = per_pixel(polygons.inverse_depth_coef[idx])
+    inv = (coef[:, 0] * pxf + coef[:, 1] * pyf + coef[:, 2]).astype(np.float32)
+    keep = _inside(pxf, pyf, per_pixel(_edge_functions(polygons.body_uv[idx, :4]))) & (inv > inverse_depth[py, px])
     face, px, py, inv = face[keep], px[keep], py[keep], inv[keep]
+    if not len(face):
+        return
     code = np.full(len(face), BODY)
     codes = polygons.detail_code[idx]
+    detailed = np.flatnonzero(codes[face].any(axis=1))  # pixels of vehicle faces
     for j in np.flatnonzero(codes.any(axis=0)):  # details in drawing order: later ones win
-        has = codes[face, j] > 0
-        if has.any():
-            edges = _edge_functions(polygons.details_uv[idx, j, :4])
-            inside = np.zeros(len(face), bool)
-            inside[has] = _inside(px[has], py[has], edges[face[has]])
-            code = np.where(inside, codes[face, j], code)
+        on = detailed[codes[face[detailed], j] > 0]
+        if len(on):
+            edges = _edge_functions(polygons.details_uv[idx, j, :4])[face[on]]
+            hit = on[_inside(px[on].astype(float), py[on].astype(float), edges)]
+            code[hit] = codes[face[hit], j]
     # Several small faces may share a pixel: keep the nearest (largest 1 / z) of each.
     flat = py * inverse_depth.shape[1] + px
     order = np.lexsort((-inv, flat))

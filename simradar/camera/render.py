@@ -47,7 +47,8 @@ def _instance_values(ids: tuple[str, ...], instance_index: Mapping[str, int]) ->
     values = np.array([instance_index[i] for i in ids], dtype=np.int64)
     bad = (values < 1) | (values > MAX_INSTANCE)
     if bad.any():
-        raise InstanceIndexError(f"instance_index values must be in 1..{MAX_INSTANCE}; box {ids[int(np.argmax(bad))]!r}")
+        first = ids[int(np.argmax(bad))]
+        raise InstanceIndexError(f"instance_index values must be in 1..{MAX_INSTANCE}; box {first!r}")
     return values
 
 

@@ -45,7 +45,7 @@ class RadarKeyframe:
 
 @dataclass(frozen=True)
 class AnnoKeyframe:
-    """Annotated boxes of one keyframe with a finite devkit box velocity, one row per box."""
+    """Boxes of one keyframe that the bench queries and that have a finite devkit box velocity, one row per box."""
 
     label_radial_velocity_mps: np.ndarray  # (M,) pipeline label (devkit box_velocity, pose-difference camera v)
     label_box_only_mps: np.ndarray  # (M,) same label with the TRUE camera velocity (isolates box_velocity error)

@@ -33,6 +33,13 @@ class QARecord:
     distance_m: float | None  # range from the camera, m
     scene_token: str = ""
     sample_token: str = ""
+    camera_token: str = ""
+    radar_token: str = ""
+    point_index: int = -1
+    instance_token: str = ""
+    intrinsic_px: tuple[float, float, float, float] | None = None  # fx, fy, cx, cy at working resolution
+    frame_timestamps_us: tuple[int, ...] = ()  # one per image
+    clean_image: str = ""  # absolute path of the unmarked keyframe ('' if the file does not say)
 
 
 def _fail(path: Path, line_no: int, msg: str) -> StarVLMError:
@@ -76,6 +83,11 @@ def _parse_record(obj: Any, path: Path, line_no: int) -> QARecord:
         pixel=None if pixel is None else (int(pixel[0]), int(pixel[1])),
         distance_m=None if distance is None else float(distance),
         scene_token=str(obj.get("scene_token", "")), sample_token=str(obj.get("sample_token", "")),
+        camera_token=str(obj.get("camera_token", "")), radar_token=str(obj.get("radar_token", "")),
+        point_index=int(obj.get("point_index", -1)), instance_token=str(obj.get("instance_token", "")),
+        intrinsic_px=tuple(float(v) for v in obj["intrinsic_px"]) if obj.get("intrinsic_px") else None,
+        frame_timestamps_us=tuple(int(t) for t in obj.get("frame_timestamps_us", ())),
+        clean_image=str((path.parent / obj["clean_image"]).resolve()) if obj.get("clean_image") else "",
     )
 
 

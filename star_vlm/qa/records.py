@@ -17,7 +17,7 @@ from star_vlm.config import BenchConfig
 from star_vlm.data.records import KeyframeRecord
 from star_vlm.labels import MOVING, UNKNOWN
 from star_vlm.pipeline import AnnoQueries, RadarQueries
-from star_vlm.qa.focal import working_pixels
+from star_vlm.qa.focal import working_intrinsic, working_pixels
 from star_vlm.qa.images import ImageStore
 from star_vlm.qa.templates import answer, question, round_velocity
 
@@ -43,11 +43,15 @@ class QARecord:
     point_index: int
     instance_token: str
     focal_scale: float
+    intrinsic_px: tuple[float, float, float, float]  # fx, fy, cx, cy at the working resolution
+    frame_timestamps_us: tuple[int, ...]  # capture time of each image, oldest first
+    clean_image: str  # the keyframe at the working resolution without the marker
 
     def to_json(self) -> str:
         data = asdict(self)
         data["pixel"] = list(self.pixel) if self.pixel is not None else None
         data["messages"], data["images"] = list(self.messages), list(self.images)
+        data["intrinsic_px"], data["frame_timestamps_us"] = list(self.intrinsic_px), list(self.frame_timestamps_us)
         return json.dumps(data, sort_keys=True, ensure_ascii=False)
 
 
@@ -58,6 +62,9 @@ class KeyframeQA:
         self.record, self.split, self.cfg, self.images = record, split, cfg, images
         self.fmap = images.focal(record.camera)
         self.history = tuple(images.plain(f) for f in record.frames[:-1])
+        k = working_intrinsic(record.camera.intrinsic, self.fmap.scale)
+        self.intrinsic_px = (float(k[0, 0]), float(k[1, 1]), float(k[0, 2]), float(k[1, 2]))
+        self.frame_timestamps_us = tuple(int(f.timestamp_us) for f in record.frames)
 
     def _keyframe_image(self, pixel: tuple[int, int] | None, name: str) -> str:
         if pixel is None or self.cfg.prompt.pixel_reference == "coords":
@@ -76,7 +83,8 @@ class KeyframeQA:
             messages=({"role": "user", "content": prompt}, {"role": "assistant", "content": answer(task, label)}),
             images=images, scene_token=r.scene_token, scene_name=r.scene_name, sample_token=r.sample_token,
             camera_token=r.camera.token, radar_token=radar_token, point_index=point_index,
-            instance_token=instance_token, focal_scale=self.fmap.scale,
+            instance_token=instance_token, focal_scale=self.fmap.scale, intrinsic_px=self.intrinsic_px,
+            frame_timestamps_us=self.frame_timestamps_us, clean_image=self.images.plain(self.record.camera),
         )
 
     def radar(self, q: RadarQueries, counts: Counter) -> list[QARecord]:

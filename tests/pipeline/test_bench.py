@@ -17,7 +17,8 @@ from star_vlm.errors import StarVLMError
 from star_vlm.qa.build import SkippedSampleWarning, build_bench
 
 KEYS = {"id", "task", "source", "split", "label", "pixel", "distance_m", "messages", "images", "scene_token",
-        "scene_name", "sample_token", "camera_token", "radar_token", "point_index", "instance_token", "focal_scale"}
+        "scene_name", "sample_token", "camera_token", "radar_token", "point_index", "instance_token", "focal_scale",
+        "intrinsic_px", "frame_timestamps_us", "clean_image"}
 PIXEL_RE = re.compile(r"at pixel \((\d+), (\d+)\)")
 
 
@@ -45,6 +46,9 @@ def test_record_contract(tiny_bench):
             assert user["role"] == "user" and assistant["role"] == "assistant"
             assert user["content"].count("<image>") == len(r["images"]) == 3
             assert r["focal_scale"] == pytest.approx(scale)
+            assert len(r["frame_timestamps_us"]) == len(r["images"]) and r["frame_timestamps_us"] == sorted(r["frame_timestamps_us"])
+            assert r["intrinsic_px"][0] == pytest.approx(1000.0)  # focal unification: fx = f_norm
+            assert (tiny_bench / r["clean_image"]).is_file() and r["clean_image"] not in r["images"][:-1] + ([] if r["source"] == "ego" else r["images"][-1:])
             for img in r["images"]:
                 assert cv2.imread(str(tiny_bench / img)).shape == (h, w, 3)
             if r["source"] == "ego":

@@ -1,0 +1,279 @@
+"""Cost of `simradar generate` per camera frame, stage by stage, as ratios to the JPEG encoding of the same frame.
+
+One scene is generated exactly as `simradar.generate.generate_scene` does it (same plan, traffic, random streams,
+renderer, radar and SceneWriter); the functions the generator calls are wrapped with timers, and right after each
+rendered frame `cv2.imencode` encodes that frame as JPEG (the yardstick, interleaved with the work it measures).
+Stages:
+  traffic        TrafficSimulation.snapshot at every camera and radar timestamp
+  render         render_frame minus the z-buffer pass: background, road and marking masks, face colours,
+                 depth inversion, exposure and sensor noise
+  depth/instance the z-buffer pass (visible_faces + face_polygons + rasterise). It fills depth, instance AND the
+                 boxes' RGB in one pass: these cannot be separated, so the box shading is counted here
+  radar          simulate_sweep
+  truth          radar `visible` truth (radar_points_visible), box visibility fractions, truth arrays, instance ids
+  writing        JPEG (cvtColor + imencode), depth and instance PNGs, pcd, npz, file I/O, table rows and fragment
+Each stage is summed over the frames of a camera-frame window (a camera frame and the radar sweeps after it up to
+the next frame) and divided by that frame's JPEG time; the table gives the median over windows and the ratio of
+totals (total stage time / total JPEG time: the amortised cost). The goal is sensor work (render + depth/instance
++ radar + truth) <= 2x JPEG. Peak memory is measured in fresh processes running `generate()` on a short and a
+long episode (tracemalloc peak and ru_maxrss) to show that it does not grow with the episode length.
+
+    python benchmarks/bench_generate.py [--config CFG] [--seconds 10] [--frames N] [--memory-seconds 5 30]
+                                        [--out result.json]
+"""
+from __future__ import annotations
+
+import argparse
+import contextlib
+import json
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+import tracemalloc
+from collections import defaultdict
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+import simradar
+from simradar.camera import render as camera_render
+from simradar.config import DEFAULT_CONFIG, SimConfig, load_sim_config
+from simradar.export import scene_writer
+from simradar.export.dataset import InstanceRegistry
+from simradar.export.scene_writer import SceneWriter
+from simradar.generate import STREAM_CAMERA, STREAM_RADAR, generate, scene_plan, scene_start_us, stream
+from simradar.radar.model import simulate_sweep
+from simradar.traffic.simulation import TrafficSimulation
+
+BENCH_SCHEMA_VERSION = 1
+GOAL_SENSOR_RATIO = 2.0
+# (module, function name, stage) of every timed function the generator calls.
+WRAPPED = (
+    (camera_render, "visible_faces", "depth_instance"),
+    (camera_render, "face_polygons", "depth_instance"),
+    (camera_render, "rasterise", "depth_instance"),
+    (scene_writer, "radar_points_visible", "truth"),
+    (scene_writer, "box_visible_fractions", "truth"),
+    (scene_writer, "radar_truth_arrays", "truth"),
+    (scene_writer, "encode_jpeg", "write_jpeg"),
+    (scene_writer, "depth_png", "write_png"),
+    (scene_writer, "encode_png", "write_png"),
+    (scene_writer, "encode_pcd", "write_pcd"),
+    (scene_writer, "npz_bytes", "write_npz"),
+    (scene_writer, "write_bytes_atomic", "write_io"),
+)
+SENSOR_STAGES = ("render", "depth_instance", "radar", "truth")
+WRITE_STAGES = ("write_jpeg", "write_png", "write_pcd", "write_npz", "write_io", "write_tables")
+STAGES = ("traffic", *SENSOR_STAGES, *WRITE_STAGES)
+
+
+class StageClock:
+    """Seconds spent per stage since the last `take()`, fed by wrapped functions and explicit `timed` blocks."""
+
+    def __init__(self) -> None:
+        self.seconds: dict[str, float] = defaultdict(float)
+
+    def wrap(self, stage: str, fn):
+        def timed(*args, **kwargs):
+            start = time.perf_counter()
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                self.seconds[stage] += time.perf_counter() - start
+
+        return timed
+
+    @contextlib.contextmanager
+    def timed(self, stage: str):
+        start = time.perf_counter()
+        try:
+            yield
+        finally:
+            self.seconds[stage] += time.perf_counter() - start
+
+    def take(self) -> dict[str, float]:
+        out = dict(self.seconds)
+        self.seconds.clear()
+        return out
+
+
+@contextlib.contextmanager
+def instrumented(clock: StageClock):
+    """Replace the WRAPPED functions by timed ones for the duration of the block."""
+    originals = [(module, name, getattr(module, name)) for module, name, _ in WRAPPED]
+    try:
+        for (module, name, stage), (_, _, fn) in zip(WRAPPED, originals):
+            setattr(module, name, clock.wrap(stage, fn))
+        yield
+    finally:
+        for module, name, fn in originals:
+            setattr(module, name, fn)
+
+
+def _window_stages(inner: dict[str, float], outer: dict[str, float]) -> dict[str, float]:
+    """Stage seconds of one event from the wrapped parts (`inner`) and the timed calls around them (`outer`)."""
+    out = {s: inner.get(s, 0.0) for s in STAGES}
+    out["traffic"] = outer.get("traffic", 0.0)
+    out["radar"] = outer.get("radar", 0.0)
+    out["render"] = outer.get("render_frame", 0.0) - inner.get("depth_instance", 0.0)
+    out["truth"] += outer.get("instance_index", 0.0)
+    inner_write = sum(inner.get(s, 0.0) for s in ("truth", *WRITE_STAGES))
+    out["write_tables"] = outer.get("writer", 0.0) - inner_write  # rows, ego motion, held frames: the rest
+    return out
+
+
+def time_scene(config: SimConfig, root: Path, max_frames: int | None) -> tuple[list[dict], list[float], dict]:
+    """Generate scene 0 into `root` with timers: per camera-frame window the stage seconds, and the JPEG seconds."""
+    plan = scene_plan(config, 0)
+    traffic = TrafficSimulation(config.traffic, config.seed, scene_start_us(config, 0), scene_index=0,
+                                duration_s=config.scene_seconds)
+    writer = SceneWriter(root, config, 0, plan, InstanceRegistry())
+    camera_rng, radar_rng = stream(config, 0, STREAM_CAMERA), stream(config, 0, STREAM_RADAR)
+    inner, outer = StageClock(), StageClock()
+    windows: list[dict[str, float]] = []
+    jpeg_s: list[float] = []
+    counts = {"camera_frames": 0, "radar_sweeps": 0, "radar_points": 0, "boxes": 0}
+    quality = [cv2.IMWRITE_JPEG_QUALITY, int(config.export.jpeg_quality)]
+    with instrumented(inner):
+        for timestamp_us, sensor, index in plan.events():
+            if sensor == "camera" and max_frames is not None and counts["camera_frames"] >= max_frames:
+                break
+            with outer.timed("traffic"):
+                snapshot = traffic.snapshot(timestamp_us)
+            if sensor == "camera":
+                with outer.timed("instance_index"):
+                    instance_index = writer.instance_index(snapshot)
+                with outer.timed("render_frame"):
+                    frame = camera_render.render_frame(snapshot, config.rig.camera, camera_rng, instance_index)
+                bgr = cv2.cvtColor(frame.rgb, cv2.COLOR_RGB2BGR)
+                start = time.perf_counter()
+                ok, _ = cv2.imencode(".jpg", bgr, quality)
+                jpeg_s.append(time.perf_counter() - start)
+                if not ok:
+                    raise RuntimeError("JPEG encoding failed")
+                with outer.timed("writer"):
+                    writer.camera_frame(index, snapshot, frame)
+                counts["camera_frames"] += 1
+                counts["boxes"] += len(snapshot.all_boxes)
+                windows.append(_window_stages(inner.take(), outer.take()))
+            else:
+                with outer.timed("radar"):
+                    sweep = simulate_sweep(snapshot, config.rig.radar, radar_rng)
+                with outer.timed("writer"):
+                    writer.radar_sweep(index, snapshot, sweep)
+                counts["radar_sweeps"] += 1
+                counts["radar_points"] += len(sweep)
+                if windows:  # sweeps before the first frame are left out (no JPEG to compare with)
+                    stages = _window_stages(inner.take(), outer.take())
+                    windows[-1] = {s: windows[-1][s] + stages[s] for s in STAGES}
+                else:
+                    inner.take(), outer.take()
+        if max_frames is None:
+            with outer.timed("writer"):
+                writer.finish()
+            stages = _window_stages(inner.take(), outer.take())
+            windows[-1] = {s: windows[-1][s] + stages[s] for s in STAGES}
+    return windows, jpeg_s, counts
+
+
+def ratios(windows: list[dict], jpeg_s: list[float], warmup: int) -> dict:
+    """Median over windows of stage / JPEG, ratio of totals, and median milliseconds per window."""
+    w, j = windows[warmup:], np.asarray(jpeg_s[warmup:])
+    if not len(w):
+        raise SystemExit(f"no frames left after {warmup} warm-up frames; pass more --frames or --seconds")
+    table = {}
+    groups = {s: (s,) for s in STAGES} | {"sensor": SENSOR_STAGES, "writing": WRITE_STAGES, "total": STAGES}
+    for name, parts in groups.items():
+        per = np.array([sum(x[p] for p in parts) for x in w])
+        table[name] = {
+            "median_ratio": float(np.median(per / j)),
+            "total_ratio": float(per.sum() / j.sum()),
+            "median_ms": float(np.median(per) * 1e3),
+        }
+    return {"jpeg_median_ms": float(np.median(j) * 1e3), "frames_measured": len(w), "stages": table}
+
+
+def memory_child(config_path: Path, seconds: float) -> dict:
+    """Run `generate()` on one scene of `seconds` into a temp folder; tracemalloc peak and ru_maxrss in MiB."""
+    config = load_sim_config(config_path, ["scenes=1", f"scene_seconds={seconds}"])
+    tracemalloc.start()
+    with tempfile.TemporaryDirectory() as tmp:
+        start = time.perf_counter()
+        generate(config, Path(tmp) / "sim", show_progress=False)
+        wall = time.perf_counter() - start
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    return {
+        "seconds": seconds,
+        "tracemalloc_peak_mib": peak / 2**20,
+        "maxrss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,  # Linux: KiB
+        "wall_s": wall,
+    }
+
+
+def memory(config_path: Path, seconds: list[float]) -> list[dict]:
+    """`memory_child` in a fresh process per episode length (ru_maxrss is a per-process high-water mark)."""
+    out = []
+    for s in seconds:
+        cmd = [sys.executable, __file__, "--config", str(config_path), "--memory-child", str(s)]
+        out.append(json.loads(subprocess.run(cmd, check=True, capture_output=True, text=True).stdout))
+    return out
+
+
+def print_table(result: dict) -> None:
+    t = result["timing"]
+    print(f"camera frames measured: {t['frames_measured']}, JPEG encode median {t['jpeg_median_ms']:.2f} ms "
+          f"({result['counts']['camera_frames']} frames, {result['counts']['radar_sweeps']} sweeps)")
+    print(f"{'stage':<16}{'median x JPEG':>14}{'total x JPEG':>14}{'median ms':>11}")
+    for name, row in t["stages"].items():
+        print(f"{name:<16}{row['median_ratio']:>14.2f}{row['total_ratio']:>14.2f}{row['median_ms']:>11.2f}")
+    sensor = t["stages"]["sensor"]["total_ratio"]
+    print(f"sensor work = {sensor:.2f}x JPEG (goal <= {GOAL_SENSOR_RATIO}x): {'met' if result['goal_met'] else 'NOT met'}")
+    for m in result["memory"]:
+        print(f"episode {m['seconds']:>5.1f} s: tracemalloc peak {m['tracemalloc_peak_mib']:.1f} MiB, "
+              f"maxrss {m['maxrss_mib']:.1f} MiB, wall {m['wall_s']:.1f} s")
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--config", type=Path, default=DEFAULT_CONFIG, help="sim YAML (default: %(default)s)")
+    parser.add_argument("--seconds", type=float, default=10.0, help="scene length of the timing run, s")
+    parser.add_argument("--frames", type=int, help="stop the timing run after this many camera frames")
+    parser.add_argument("--warmup", type=int, default=3, help="camera frames left out of the statistics")
+    parser.add_argument("--memory-seconds", type=float, nargs="*", default=[5.0, 30.0],
+                        help="episode lengths of the memory runs, s (none: skip)")
+    parser.add_argument("--out", type=Path, help="also write the result as JSON here")
+    parser.add_argument("--memory-child", type=float, help=argparse.SUPPRESS)
+    args = parser.parse_args(argv)
+    if args.memory_child is not None:
+        print(json.dumps(memory_child(args.config, args.memory_child)))
+        return 0
+
+    config = load_sim_config(args.config, ["scenes=1", f"scene_seconds={args.seconds}"])
+    with tempfile.TemporaryDirectory() as tmp:
+        windows, jpeg_s, counts = time_scene(config, Path(tmp), args.frames)
+    timing = ratios(windows, jpeg_s, args.warmup)
+    result = {
+        "benchmark": "bench_generate",
+        "schema_version": BENCH_SCHEMA_VERSION,
+        "package_version": simradar.__version__,
+        "seed": config.seed,
+        "config_file": str(args.config),
+        "config": config.model_dump(mode="json"),
+        "counts": counts,
+        "timing": timing,
+        "goal_sensor_ratio": GOAL_SENSOR_RATIO,
+        "goal_met": timing["stages"]["sensor"]["total_ratio"] <= GOAL_SENSOR_RATIO,
+        "memory": memory(args.config, list(args.memory_seconds)),
+    }
+    print_table(result)
+    if args.out:
+        args.out.write_text(json.dumps(result, indent=2) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

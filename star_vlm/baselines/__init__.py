@@ -1,0 +1,1 @@
+"""Baselines scored by the same scorer as the VLM: each returns {QA id: answer text in the paper's template}."""
