@@ -231,7 +231,8 @@ def print_table(result: dict) -> None:
     for name, row in t["stages"].items():
         print(f"{name:<16}{row['median_ratio']:>14.2f}{row['total_ratio']:>14.2f}{row['median_ms']:>11.2f}")
     sensor = t["stages"]["sensor"]["total_ratio"]
-    print(f"sensor work = {sensor:.2f}x JPEG (goal <= {GOAL_SENSOR_RATIO}x): {'met' if result['goal_met'] else 'NOT met'}")
+    verdict = "met" if result["goal_met"] else "NOT met"
+    print(f"sensor work = {sensor:.2f}x JPEG (goal <= {GOAL_SENSOR_RATIO}x): {verdict}")
     for m in result["memory"]:
         print(f"episode {m['seconds']:>5.1f} s: tracemalloc peak {m['tracemalloc_peak_mib']:.1f} MiB, "
               f"maxrss {m['maxrss_mib']:.1f} MiB, wall {m['wall_s']:.1f} s")

@@ -60,8 +60,7 @@ def _generate(args: argparse.Namespace) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from simradar.export.dataset import DatasetStateError
-    from simradar.export.plan import PlanError
+    from simradar.errors import SimulationInputError  # also the base of DatasetStateError and PlanError
 
     argv = sys.argv[1:] if argv is None else list(argv)
     try:
@@ -70,8 +69,9 @@ def main(argv: list[str] | None = None) -> int:
         return int(exc.code or 0)
     try:
         return _generate(args)
-    except (ConfigError, DatasetStateError, PlanError) as exc:
-        print(f"simradar {args.command}: error: {exc}", file=sys.stderr)
+    except (ConfigError, SimulationInputError) as exc:  # bad input only: any other exception is a bug
+        message = " ".join(str(exc).split())  # one line, whatever the message holds
+        print(f"simradar {args.command}: error: {message}", file=sys.stderr)
         return 2
 
 

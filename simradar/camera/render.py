@@ -18,6 +18,7 @@ from simradar.camera.background import camera_constants
 from simradar.camera.config import CameraConfig
 from simradar.camera.faces import visible_faces
 from simradar.camera.ground import marking_mask, road_mask
+from simradar.camera.texture import add_ground_grain
 from simradar.camera.pinhole import camera_from_global
 from simradar.camera.raster import face_polygons, rasterise
 from simradar.camera.shading import draw_light, face_colours
@@ -72,6 +73,7 @@ def render_frame(
     cv2.copyTo(const.asphalt_rgb, road_mask(snapshot.road, to_camera, k, size, render.near_plane_m), rgb)
     markings = marking_mask(snapshot.road, to_camera, k, size, render.near_plane_m, render.marking_range_m)
     cv2.copyTo(const.marking_rgb, markings, rgb)
+    add_ground_grain(rgb, snapshot.ego, camera)
 
     # 2. Boxes through the z-buffer (inverse depth: nearer is larger; the ground's is the start).
     inverse_depth = const.ground_inverse_depth.copy()

@@ -12,13 +12,14 @@ from typing import Any, Mapping
 import numpy as np
 
 from simradar import SCHEMA_VERSION, __version__
+from simradar.errors import SimulationInputError
 from simradar.export import layout
 from simradar.export.files import encode_png, write_bytes_atomic, write_json_atomic
 from simradar.export.schema import TABLE_NAMES, attribute_rows, category_rows, check_rows, make_token, visibility_rows
 from simradar.export.tables import calibrated_sensor_rows, sensor_rows
 
 
-class DatasetStateError(ValueError):
+class DatasetStateError(SimulationInputError):
     """The output folder holds a run that cannot be resumed with this config (or is not a simradar dataset)."""
 
 
@@ -66,7 +67,8 @@ class InstanceRegistry:
         """1-based index of `body_id`, added at the end if new."""
         if body_id not in self._index:
             if len(self.ids) >= np.iinfo(np.uint16).max:
-                raise ValueError("more than 65535 instances: the uint16 instance maps cannot index them")
+                raise SimulationInputError("more than 65535 instances (vehicles and scenery over all scenes): the "
+                                           "uint16 instance maps cannot index them; generate fewer scenes per dataset")
             self.ids.append(body_id)
             self._index[body_id] = len(self.ids)
         return self._index[body_id]

@@ -9,11 +9,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from simradar.errors import SimulationInputError
 from simradar.export.config import ExportConfig
 from simradar.traffic.timeline import nearest_indices
 
 
-class PlanError(ValueError):
+class PlanError(SimulationInputError):
     """The sensor rates and the export settings cannot form nuScenes samples."""
 
 

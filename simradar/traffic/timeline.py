@@ -3,11 +3,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from simradar.errors import SimulationInputError
+
 
 def sensor_timestamps_us(start_us: int, duration_s: float, rate_hz: float, phase_s: float) -> np.ndarray:
     """(K,) int64 timestamps start + phase + i / rate for every i with phase + i / rate < duration."""
     if rate_hz <= 0 or duration_s < 0 or phase_s < 0:
-        raise ValueError(f"need rate_hz > 0, duration_s >= 0, phase_s >= 0 (got {rate_hz}, {duration_s}, {phase_s})")
+        raise SimulationInputError(
+            f"need rate_hz > 0, duration_s >= 0, phase_s >= 0 (got {rate_hz}, {duration_s}, {phase_s})")
     count = max(int(np.ceil((duration_s - phase_s) * rate_hz - 1e-9)), 0)
     offsets_s = phase_s + np.arange(count) / rate_hz
     return int(start_us) + np.round(offsets_s * 1e6).astype(np.int64)

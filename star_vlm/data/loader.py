@@ -20,6 +20,7 @@ from star_vlm.data.pcd import read_radar_pcd
 from star_vlm.data.records import Annotations, CameraFrame, KeyframeRecord, RadarSweep
 from star_vlm.data.tables import get_record, transform_matrix
 from star_vlm.errors import StarVLMError
+from star_vlm.projection import interpolate_rigid, perturb_extrinsic
 
 
 class SampleError(StarVLMError):
@@ -95,10 +96,29 @@ def radar_sweeps(nusc: NuScenes, radar_token: str, cfg: BenchConfig) -> tuple[Ra
         except StarVLMError as exc:
             raise SampleError(str(exc)) from None
         cs = _calibration(nusc, sd)
-        sweeps.append(RadarSweep(token, str(path), int(sd["timestamp"]), points, rows,
-                                 transform_matrix(cs["translation"], cs["rotation"]), _pose(nusc, sd)))
+        ego_from_radar, global_from_ego = transform_matrix(cs["translation"], cs["rotation"]), _pose(nusc, sd)
+        if cfg.perturbation.active:
+            ego_from_radar, global_from_ego = _perturbed(nusc, sd, ego_from_radar, global_from_ego, cfg)
+        sweeps.append(RadarSweep(token, str(path), int(sd["timestamp"]), points, rows, ego_from_radar,
+                                 global_from_ego))
         token = sd["prev"]
     return tuple(sweeps)
+
+
+def _perturbed(nusc: NuScenes, sd: dict, ego_from_radar: np.ndarray, global_from_ego: np.ndarray,
+               cfg: BenchConfig) -> tuple[np.ndarray, np.ndarray]:
+    """The radar calibration and ego pose with `cfg.perturbation` applied (see PerturbationSection)."""
+    p = cfg.perturbation
+    ego_from_radar = perturb_extrinsic(ego_from_radar, np.radians(p.radar_yaw_error_deg), p.radar_translation_error_m)
+    if p.radar_time_offset_ms:
+        other = sd["next"] if (p.radar_time_offset_ms > 0 and sd["next"]) or not sd["prev"] else sd["prev"]
+        if not other:
+            raise SampleError(f"sample_data {sd['token']}: no neighbouring radar sweep to interpolate the ego pose "
+                              f"for perturbation.radar_time_offset_ms")
+        t_other, pose_other = camera_frame_pose(nusc, other)
+        t = int(sd["timestamp"])
+        global_from_ego = interpolate_rigid(t + 1e3 * p.radar_time_offset_ms, t, global_from_ego, t_other, pose_other)
+    return ego_from_radar, global_from_ego
 
 
 def annotations(nusc: NuScenes, sample: dict, cfg: BenchConfig) -> Annotations:

@@ -6,6 +6,9 @@ from pathlib import Path
 import pytest
 
 from simradar.cli import main
+from simradar.errors import SimulationInputError
+from simradar.export.dataset import InstanceRegistry
+from simradar.traffic.simulation import TrafficSimulation
 
 
 @pytest.fixture
@@ -24,6 +27,7 @@ def config_file(tmp_path) -> Path:
         (["--seconds", "-1"], "scene_seconds"),
         (["--set", "export.keyframe_rate_hz=50"], "keyframe_rate_hz"),
         (["--set", "export.camera_frames=some"], "camera_frames"),
+        (["--seconds", "2", "--set", "rig.radar.rate_hz=1"], "keyframe_rate_hz"),  # 1 sweep/s for 2 keyframes/s
     ],
 )
 def test_bad_values_exit_2_and_write_nothing(tmp_path, config_file, capsys, extra, needle):
@@ -65,3 +69,33 @@ def test_occupied_out_dir_without_flags(tmp_path, config_file, capsys):
 def test_resume_and_overwrite_exclude_each_other(tmp_path, config_file, capsys):
     assert main(["generate", "--config", str(config_file), "--out", str(tmp_path / "o"), "--resume", "--overwrite"]) == 2
     assert "not allowed with" in capsys.readouterr().err
+
+
+def _failing_snapshot(error: Exception):
+    def snapshot(self, timestamp_us):
+        raise error
+
+    return snapshot
+
+
+def test_input_error_deep_in_the_simulation_is_one_line(tmp_path, config_file, capsys, monkeypatch):
+    monkeypatch.setattr(TrafficSimulation, "snapshot",
+                        _failing_snapshot(SimulationInputError("traffic.lanes: cannot place\nthe ego")))
+    assert main(["generate", "--config", str(config_file), "--out", str(tmp_path / "o"), "--no-progress"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == "simradar generate: error: traffic.lanes: cannot place the ego"
+
+
+@pytest.mark.parametrize("bug", [ValueError("plain ValueError"), KeyError("k"), RuntimeError("r")])
+def test_genuine_bugs_keep_their_traceback(tmp_path, config_file, monkeypatch, bug):
+    monkeypatch.setattr(TrafficSimulation, "snapshot", _failing_snapshot(bug))
+    with pytest.raises(type(bug)):
+        main(["generate", "--config", str(config_file), "--out", str(tmp_path / "o"), "--no-progress"])
+
+
+def test_instance_limit_is_an_input_error():
+    registry = InstanceRegistry()
+    registry.extend([f"scenery/{i}" for i in range(65535)])  # uint16 max: the last index a map can hold
+    assert registry.index_of("scenery/65534") == 65535
+    with pytest.raises(SimulationInputError, match="65535 instances"):
+        registry.index_of("one-more")
