@@ -137,6 +137,7 @@ def time_scene(config: SimConfig, root: Path, max_frames: int | None) -> tuple[l
     jpeg_s: list[float] = []
     counts = {"camera_frames": 0, "radar_sweeps": 0, "radar_points": 0, "boxes": 0}
     quality = [cv2.IMWRITE_JPEG_QUALITY, int(config.export.jpeg_quality)]
+    loop_start = time.perf_counter()
     with instrumented(inner):
         for timestamp_us, sensor, index in plan.events():
             if sensor == "camera" and max_frames is not None and counts["camera_frames"] >= max_frames:
@@ -176,6 +177,7 @@ def time_scene(config: SimConfig, root: Path, max_frames: int | None) -> tuple[l
                 writer.finish()
             stages = _window_stages(inner.take(), outer.take())
             windows[-1] = {s: windows[-1][s] + stages[s] for s in STAGES}
+    counts["loop_wall_s"] = time.perf_counter() - loop_start  # includes the JPEG yardstick and the timers
     return windows, jpeg_s, counts
 
 
@@ -226,7 +228,8 @@ def memory(config_path: Path, seconds: list[float]) -> list[dict]:
 def print_table(result: dict) -> None:
     t = result["timing"]
     print(f"camera frames measured: {t['frames_measured']}, JPEG encode median {t['jpeg_median_ms']:.2f} ms "
-          f"({result['counts']['camera_frames']} frames, {result['counts']['radar_sweeps']} sweeps)")
+          f"({result['counts']['camera_frames']} frames, {result['counts']['radar_sweeps']} sweeps; stages cover "
+          f"{100 * t['share_of_loop_wall_timed']:.1f}% of the loop's wall time)")
     print(f"{'stage':<16}{'median x JPEG':>14}{'total x JPEG':>14}{'median ms':>11}")
     for name, row in t["stages"].items():
         print(f"{name:<16}{row['median_ratio']:>14.2f}{row['total_ratio']:>14.2f}{row['median_ms']:>11.2f}")
@@ -257,6 +260,8 @@ def main(argv: list[str] | None = None) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         windows, jpeg_s, counts = time_scene(config, Path(tmp), args.frames)
     timing = ratios(windows, jpeg_s, args.warmup)
+    timed_s = sum(sum(w.values()) for w in windows) + sum(jpeg_s)
+    timing["share_of_loop_wall_timed"] = timed_s / counts["loop_wall_s"]  # near 1: no stage is missing
     result = {
         "benchmark": "bench_generate",
         "schema_version": BENCH_SCHEMA_VERSION,

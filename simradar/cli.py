@@ -2,6 +2,7 @@
 
   simradar generate --config CONFIG --out DIR [--scenes N] [--seconds S] [--seed K] [--resume | --overwrite]
                     [--set key.path=value ...]
+  simradar calibrate --target compare.json --params P1,P2 --out RIG.yaml --work DIR [--budget N] [--config CONFIG]
 
 Bad input (unknown or impossible config values, a missing config file, an occupied DIR without --resume or
 --overwrite) ends with a one-line message on stderr and exit code 2, before anything is written.
@@ -40,7 +41,52 @@ def build_parser() -> argparse.ArgumentParser:
     gen.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY.PATH=VALUE",
                      help="override one config value (YAML syntax), repeatable")
     gen.add_argument("--no-progress", action="store_true", help="no progress bar")
+    _add_calibrate(sub, DEFAULT_CONFIG)
     return parser
+
+
+def _add_calibrate(sub, default_config: Path) -> None:
+    cal = sub.add_parser("calibrate", help="fit radar parameters to a target compare.json (star-vlm compare)")
+    cal.add_argument("--target", type=Path, required=True, help="compare.json whose real side is the target")
+    cal.add_argument("--config", type=Path, default=default_config, help="sim YAML to start from")
+    cal.add_argument("--params", required=True,
+                     help="comma-separated rig.radar parameters to fit, e.g. velocity_noise_mps,clutter_rate_per_sweep")
+    cal.add_argument("--out", type=Path, required=True, help="rig YAML to write (camera + fitted radar)")
+    cal.add_argument("--work", type=Path, required=True, help="folder for the candidate datasets and calibration.json")
+    cal.add_argument("--budget", type=int, default=12, help="evaluations (datasets generated) in all")
+    cal.add_argument("--grid-points", type=int, default=4, help="coarse grid levels per parameter")
+    cal.add_argument("--bounds", action="append", default=[], metavar="NAME=LOW:HIGH",
+                     help="search bounds of one parameter (default: simradar.calibrate.PARAMETERS), repeatable")
+    cal.add_argument("--statistics", default=None, help="comma-separated statistics (default: radar-file ones)")
+    cal.add_argument("--scenes", type=int, help="scenes per candidate (overrides the config)")
+    cal.add_argument("--seconds", type=float, help="scene length in s per candidate (overrides the config)")
+    cal.add_argument("--seed", type=int, help="seed of every candidate (overrides the config)")
+    cal.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY.PATH=VALUE",
+                     help="override one sim config value, repeatable")
+
+
+def _calibrate(args: argparse.Namespace) -> int:
+    from simradar.calibrate import DEFAULT_STATISTICS, calibrate
+
+    overrides = list(args.overrides)
+    for key, value in (("scenes", args.scenes), ("scene_seconds", args.seconds), ("seed", args.seed)):
+        if value is not None:
+            overrides.append(f"{key}={value}")
+    statistics = tuple(args.statistics.split(",")) if args.statistics else DEFAULT_STATISTICS
+    bounds = {}
+    for item in args.bounds:
+        name, _, span = item.partition("=")
+        try:
+            low, high = (float(v) for v in span.split(":"))
+        except ValueError:
+            raise ConfigError(f"calibrate --bounds: '{item}' is not NAME=LOW:HIGH") from None
+        bounds[name.strip()] = (low, high)
+    best = calibrate(args.config, args.target, [p.strip() for p in args.params.split(",") if p.strip()], args.out,
+                     args.work, budget=args.budget, grid_points=args.grid_points, overrides=overrides,
+                     statistics=statistics, bounds=bounds)
+    fitted = ", ".join(f"{k} = {v:.4g}" for k, v in best.values.items())
+    print(f"simradar calibrate: {fitted} (summed gaps {best.objective:.4f}) -> {args.out}", file=sys.stderr)
+    return 0
 
 
 def _generate(args: argparse.Namespace) -> int:
@@ -68,7 +114,7 @@ def main(argv: list[str] | None = None) -> int:
     except SystemExit as exc:
         return int(exc.code or 0)
     try:
-        return _generate(args)
+        return _calibrate(args) if args.command == "calibrate" else _generate(args)
     except (ConfigError, SimulationInputError) as exc:  # bad input only: any other exception is a bug
         message = " ".join(str(exc).split())  # one line, whatever the message holds
         print(f"simradar {args.command}: error: {message}", file=sys.stderr)

@@ -76,12 +76,14 @@ def encode_jpeg(rgb: np.ndarray, quality: int) -> bytes:
 
 
 def encode_png(image: np.ndarray) -> bytes:
-    """(H, W) uint8/uint16 or (H, W, 3) uint8 RGB image -> PNG bytes (deterministic; zlib level 1 with the RLE
-    strategy: the truth maps are piecewise constant, and this is the fastest setting that keeps them small)."""
+    """(H, W) uint8/uint16 or (H, W, 3) uint8 RGB image -> PNG bytes (deterministic, lossless; zlib level 1 with the
+    RLE strategy and the fixed SUB filter: the truth maps are piecewise constant, and OpenCV's default adaptive
+    filtering costs 3x more time for smaller files)."""
     image = np.asarray(image)
     if image.ndim == 3:
         image = image[..., ::-1]
-    ok, buf = cv2.imencode(".png", np.ascontiguousarray(image), [cv2.IMWRITE_PNG_COMPRESSION, 1, cv2.IMWRITE_PNG_STRATEGY, cv2.IMWRITE_PNG_STRATEGY_RLE])
+    ok, buf = cv2.imencode(".png", np.ascontiguousarray(image), [cv2.IMWRITE_PNG_COMPRESSION, 1, cv2.IMWRITE_PNG_STRATEGY, cv2.IMWRITE_PNG_STRATEGY_RLE,
+                                                                 cv2.IMWRITE_PNG_FILTER, cv2.IMWRITE_PNG_FILTER_SUB])
     if not ok:
         raise ValueError("PNG encoding failed")
     return buf.tobytes()

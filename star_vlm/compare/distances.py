@@ -58,8 +58,11 @@ def compare_statistic(stat: Statistic, sim: np.ndarray, real: np.ndarray) -> dic
                 "gap": d["ks"], "gap_measure": "ks_statistic"}
     classes = sorted(set(sim.tolist()) | set(real.tolist()))
     p, q = fractions(sim, classes), fractions(real, classes)
-    return {"kind": "categorical", "unit": "fraction", "sample": stat.sample,
-            "sim": {"count": len(sim), "fractions": p}, "real": {"count": len(real), "fractions": q},
+    sides = {"sim": {"count": len(sim), "fractions": p}, "real": {"count": len(real), "fractions": q}}
+    if classes and all(c.lstrip("-").isdigit() for c in classes):  # class codes such as dyn_prop: their mean too
+        for side, values in (("sim", sim), ("real", real)):
+            sides[side]["mean_code"] = float(np.mean(values.astype(int))) if len(values) else NAN
+    return {"kind": "categorical", "unit": "fraction", "sample": stat.sample, **sides,
             "total_variation_fraction": total_variation(p, q), "gap": total_variation(p, q),
             "gap_measure": "total_variation_fraction"}
 

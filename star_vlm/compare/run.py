@@ -1,0 +1,107 @@
+"""`run_compare`: sample both datasets with the pipeline's code, measure every distance, write the report.
+
+Output: OUT/compare.json (every number named, with units), OUT/report.md (ranking table, one overlaid-histogram
+figure per statistic, a frame from each side with its radar points), OUT/samples_sim.npz and OUT/samples_real.npz
+(the raw samples, so that `simradar calibrate` and later comparisons can reuse a side without re-reading it).
+"""
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import star_vlm
+from star_vlm.compare.catalogue import STATISTICS
+from star_vlm.compare.distances import compare_statistic, w1_key
+from star_vlm.compare.references import REFERENCES
+from star_vlm.compare.report import write_report
+from star_vlm.compare.samples import DatasetSamples, collect_samples, load_samples
+from star_vlm.config import BenchConfig
+from star_vlm.errors import StarVLMError
+
+COMPARE_FILE = "compare.json"
+SAMPLES_FILES = {"sim": "samples_sim.npz", "real": "samples_real.npz"}
+
+
+def _clean(value):
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _clean(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_clean(v) for v in value]
+    return value
+
+
+def _side(flag: str, root: str | Path, version: str, cfg: BenchConfig, progress: bool) -> DatasetSamples:
+    try:
+        return collect_samples(root, version, cfg, progress, label=flag.lstrip("-"))
+    except StarVLMError as exc:
+        raise StarVLMError(f"{flag} {root}: {exc}") from None
+
+
+def ranking(statistics: dict[str, dict]) -> list[dict]:
+    """Statistics ordered by their unitless gap, largest first (statistics without data last)."""
+    rows = []
+    for stat in STATISTICS:
+        rec = statistics[stat.name]
+        row = {"statistic": stat.name, "gap": rec["gap"], "gap_measure": rec["gap_measure"]}
+        if stat.kind == "numeric":
+            row[w1_key(stat)] = rec[w1_key(stat)]
+        rows.append(row)
+    rows.sort(key=lambda r: -r["gap"] if r["gap"] is not None and math.isfinite(r["gap"]) else math.inf)
+    return [{"rank": i + 1, **r} for i, r in enumerate(rows)]
+
+
+def run_compare(sim: str | Path, out: str | Path, real: str | Path | None = None, sim_version: str = "v1.0-sim",
+                real_version: str = "v1.0-mini", cfg: BenchConfig = BenchConfig(),
+                real_samples: str | Path | None = None, plots: bool = True, progress: bool = True) -> dict:
+    """Compare SIM/SIM_VERSION against REAL/REAL_VERSION (or against a saved real-side samples file)."""
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise StarVLMError(f"{out}: --out exists and is not a directory")
+    if (real is None) == (real_samples is None):
+        raise StarVLMError("give exactly one real side: a dataroot (--real) or a samples file (--real-samples)")
+    if real is not None and Path(sim).resolve() == Path(real).resolve() and sim_version == real_version:
+        raise StarVLMError(f"--sim and --real are the same dataset ({sim}, version {sim_version})")
+    sim_side = _side("--sim", sim, sim_version, cfg, progress)
+    if real is not None:
+        real_side = _side("--real", real, real_version, cfg, progress)
+        real_info = {"dataroot": str(real), "version": real_version, "keyframes_used": real_side.keyframes_used,
+                     "samples_skipped_count": len(real_side.skipped)}
+        real_values, real_frame = real_side.samples, real_side.frame
+    else:
+        real_values, real_frame = load_samples(real_samples), None
+        real_info = {"samples_file": str(real_samples)}
+    out.mkdir(parents=True, exist_ok=True)
+    sim_side.save(out / SAMPLES_FILES["sim"])
+    if real is not None:
+        real_side.save(out / SAMPLES_FILES["real"])
+    statistics = {s.name: compare_statistic(s, sim_side.samples[s.name], real_values[s.name]) for s in STATISTICS}
+    for name, refs in REFERENCES.items():
+        statistics[name]["nuscenes_reference"] = refs
+    result = {
+        "schema_version": star_vlm.SCHEMA_VERSION,
+        "star_vlm_version": star_vlm.__version__,
+        "sim": {"dataroot": str(sim), "version": sim_version, "keyframes_used": sim_side.keyframes_used,
+                "samples_skipped_count": len(sim_side.skipped)},
+        "real": real_info,
+        "config": cfg.model_dump(mode="json"),
+        "statistics": statistics,
+        "ranking": ranking(statistics),
+        "samples_files": {"sim": SAMPLES_FILES["sim"], "real": SAMPLES_FILES["real"] if real is not None
+                          else str(real_samples)},
+        "notes": {
+            "gap": "unitless in [0, 1]: KS statistic (numeric) or total variation distance (categorical); the "
+                   "ranking sorts by it, largest first",
+            "w1": "Wasserstein-1 distance in the statistic's unit (field w1_<unit>)",
+            "nuscenes_reference": "published real-nuScenes figures (see 'match' for how close the definition is)",
+        },
+    }
+    result = _clean(result)
+    if plots:
+        result["report"] = write_report(result, sim_side, real_values, real_frame, out)
+    temp = out / f".{COMPARE_FILE}.tmp"
+    temp.write_text(json.dumps(result, indent=1, allow_nan=False) + "\n", encoding="utf-8")
+    temp.replace(out / COMPARE_FILE)
+    return result
