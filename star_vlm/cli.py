@@ -12,7 +12,7 @@ import sys
 from star_vlm.errors import StarVLMError
 from typedyaml import ConfigError
 
-COMMANDS = ("run", "bench", "audit", "train", "eval", "score", "compare", "stress")
+COMMANDS = ("run", "bench", "audit", "train", "eval", "score", "compare", "stress", "tad")
 
 
 def _load(name: str):

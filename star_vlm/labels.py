@@ -13,6 +13,7 @@ import numpy as np
 from star_vlm.data.pcd import COL
 
 MOVING, STATIC, UNKNOWN = 1, 0, -1
+NO_ATTRIBUTE_MOTION = -2  # attribute_motion: no attribute names a motion state, the speed decides
 DYN_PROP_MOVING = (0, 2, 6)  # moving, oncoming, crossing moving
 DYN_PROP_STATIC = (1, 3, 5, 7)  # stationary, stationary candidate, crossing stationary, stopped
 # dyn_prop 4 ("unknown") maps to UNKNOWN.
@@ -51,6 +52,25 @@ def radar_labels(points: np.ndarray) -> RadarLabels:
         motion_from_dyn_prop(points[:, COL["dyn_prop"]]),
         np.hypot(xy[:, 0], xy[:, 1]),
     )
+
+
+def attribute_motion(attributes: tuple[tuple[str, ...], ...]) -> np.ndarray:
+    """(M,) int8: MOVING or STATIC where a box's attribute names a motion state, NO_ATTRIBUTE_MOTION elsewhere."""
+    out = np.full(len(attributes), NO_ATTRIBUTE_MOTION, dtype=np.int8)
+    for i, names in enumerate(attributes):  # a few attribute names per box, once per table row
+        if any(n in MOVING_ATTRIBUTES for n in names):
+            out[i] = MOVING
+        elif any(n in STATIC_ATTRIBUTES for n in names):
+            out[i] = STATIC
+    return out
+
+
+def anno_motion_from_codes(attribute_code: np.ndarray, velocity_global_mps: np.ndarray,
+                           speed_threshold_mps: float) -> np.ndarray:
+    """(M,) int8: `anno_motion` from precomputed `attribute_motion` codes (the batched pipeline's form)."""
+    speed = np.linalg.norm(velocity_global_mps[:, :2], axis=1)
+    by_speed = np.where(np.isnan(speed), UNKNOWN, np.where(speed > speed_threshold_mps, MOVING, STATIC))
+    return np.where(attribute_code == NO_ATTRIBUTE_MOTION, by_speed, attribute_code).astype(np.int8)
 
 
 def anno_motion(attributes: tuple[tuple[str, ...], ...], velocity_global_mps: np.ndarray,

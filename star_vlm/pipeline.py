@@ -1,7 +1,9 @@
-"""One keyframe through the STAR-Bench steps: projection -> occlusion filters -> labels (no I/O, no images).
+"""Keyframes through the STAR-Bench steps: projection -> occlusion filters -> labels (no I/O, no images).
 
-`radar_queries` and `anno_queries` return every candidate with its masks, so that the QA writer, the benchmark and
-the audits all read the same numbers.
+`radar_queries` and `anno_queries` return every candidate of one keyframe with its masks, so that the QA writer,
+the benchmark and the audits all read the same numbers. `radar_queries_batch`, `anno_queries_batch` and
+`ego_labels_batch` compute the same for a whole `KeyframeBatch` in one pass; `.keyframe(b)` gives keyframe b's
+`RadarQueries` / `AnnoQueries`, equal to the per-keyframe functions' results.
 """
 from __future__ import annotations
 
@@ -10,11 +12,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from star_vlm.config import BenchConfig
+from star_vlm.data.batch import KeyframeBatch
 from star_vlm.data.records import KeyframeRecord
-from star_vlm.filters import iou_keep_mask, occlusion_keep_mask
+from star_vlm.filters import iou_keep_mask, iou_keep_mask_batch, occlusion_keep_mask, occlusion_keep_mask_batch
 from star_vlm.labels import (
     RadarLabels,
     anno_motion,
+    anno_motion_from_codes,
     ego_speed_mps,
     query_points_global_m,
     radar_labels,
@@ -27,7 +31,9 @@ from star_vlm.projection import (
     camera_from_global,
     in_image,
     pinhole,
+    project_batch,
     project_boxes,
+    project_boxes_batch,
     project_keyframe,
 )
 
@@ -93,3 +99,83 @@ def anno_queries(record: KeyframeRecord, cfg: BenchConfig) -> AnnoQueries:
 def ego_label(record: KeyframeRecord) -> float:
     """Ego speed at the keyframe camera time, m/s."""
     return ego_speed_mps(record.ego_velocity_ego_mps)
+
+
+def _bounds(owner: np.ndarray, count: int) -> np.ndarray:
+    """(count + 1,) row offsets of each owner in a non-decreasing owner column."""
+    return np.searchsorted(owner, np.arange(count + 1))
+
+
+@dataclass(frozen=True)
+class RadarQueriesBatch:
+    """`RadarQueries` of every keyframe of a batch, concatenated by keyframe, then by sweep."""
+
+    keyframe: np.ndarray  # (N,) int64 owner keyframe
+    projected: ProjectedRadar  # sweep_index: index among the keyframe's own sweeps
+    kept: np.ndarray  # (N,) bool
+    labels: RadarLabels
+    offsets: np.ndarray  # (B + 1,) rows of keyframe b: offsets[b]:offsets[b + 1]
+
+    def keyframe_queries(self, b: int) -> RadarQueries:
+        s = slice(self.offsets[b], self.offsets[b + 1])
+        p, lab = self.projected, self.labels
+        return RadarQueries(ProjectedRadar(p.uv_px[s], p.depth_m[s], p.points[s], p.pcd_row[s], p.sweep_index[s]),
+                            self.kept[s], RadarLabels(lab.radial_velocity_mps[s], lab.motion[s], lab.distance_m[s]))
+
+
+def radar_queries_batch(batch: KeyframeBatch, cfg: BenchConfig) -> RadarQueriesBatch:
+    """`radar_queries` of every keyframe: one projection, one k-d tree, one label pass."""
+    kf = batch.sweep_keyframe[batch.point_sweep]
+    uv, depth, inside = project_batch(batch.points[:, :3], batch.camera_from_radar[batch.point_sweep],
+                                      batch.intrinsic[kf], batch.image_size_px[kf], cfg.projection.min_depth_m,
+                                      cfg.projection.border_px)
+    kf = kf[inside]
+    projected = ProjectedRadar(uv[inside], depth[inside], batch.points[inside], batch.pcd_row[inside],
+                               batch.sweep_index[batch.point_sweep[inside]])
+    kept = occlusion_keep_mask_batch(projected.uv_px, projected.depth_m, kf, cfg.occlusion.radius_px,
+                                     cfg.occlusion.depth_margin_m, cfg.occlusion.mode)
+    return RadarQueriesBatch(kf, projected, kept, radar_labels(projected.points), _bounds(kf, len(batch)))
+
+
+@dataclass(frozen=True)
+class AnnoQueriesBatch:
+    """`AnnoQueries` of every keyframe of a batch, one row per annotation, concatenated by keyframe."""
+
+    keyframe: np.ndarray  # (A,) int64 owner keyframe
+    queries: AnnoQueries  # all rows
+    offsets: np.ndarray  # (B + 1,)
+
+    def keyframe_queries(self, b: int) -> AnnoQueries:
+        s = slice(self.offsets[b], self.offsets[b + 1])
+        q = self.queries
+        return AnnoQueries(q.box_xyxy_px[s], q.box_valid[s], q.iou_kept[s], q.query_uv_px[s], q.query_in_image[s],
+                           q.distance_m[s], q.motion[s], q.radial_velocity_mps[s])
+
+
+def anno_queries_batch(batch: KeyframeBatch, cfg: BenchConfig) -> AnnoQueriesBatch:
+    """`anno_queries` of every keyframe in one pass (boxes, IoU filter, query points, labels)."""
+    kf = batch.ann_keyframe
+    cam_from_global, intrinsic, size = batch.camera_from_global[kf], batch.intrinsic[kf], batch.image_size_px[kf]
+    corners = box_corners_m(batch.ann_center_global_m, batch.ann_size_wlh_m, batch.ann_rotation_global)
+    xyxy, valid = project_boxes_batch(corners, cam_from_global, intrinsic, size)
+    query = query_points_global_m(batch.ann_center_global_m, batch.ann_size_wlh_m, cfg.anno.query_height_m)
+    uv, depth, inside = project_batch(query, cam_from_global, intrinsic, size, cfg.projection.min_depth_m,
+                                      cfg.projection.border_px)
+    cam_position = batch.camera_position_global_m[kf]
+    distance = np.linalg.norm(query - cam_position, axis=1)
+    iou_kept = np.zeros(len(distance), dtype=bool)
+    iou_kept[valid] = iou_keep_mask_batch(xyxy[valid], distance[valid], kf[valid], cfg.anno.iou_threshold)
+    queries = AnnoQueries(
+        box_xyxy_px=xyxy, box_valid=valid, iou_kept=iou_kept, query_uv_px=uv, query_in_image=inside,
+        distance_m=distance,
+        motion=anno_motion_from_codes(batch.ann_attribute_motion, batch.ann_velocity_global_mps,
+                                      cfg.anno.moving_speed_threshold_mps),
+        radial_velocity_mps=radial_velocity_camera_mps(query, batch.ann_velocity_global_mps, cam_position,
+                                                       batch.camera_velocity_global_mps[kf]),
+    )
+    return AnnoQueriesBatch(kf, queries, _bounds(kf, len(batch)))
+
+
+def ego_labels_batch(batch: KeyframeBatch) -> np.ndarray:
+    """(B,) ego speed at each keyframe camera time, m/s (`ego_label` per keyframe)."""
+    return np.linalg.norm(batch.ego_velocity_ego_mps, axis=1)

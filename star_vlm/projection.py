@@ -144,3 +144,40 @@ def interpolate_rigid(t_us: float, t0_us: float, m0: np.ndarray, t1_us: float, m
     out[:3, :3] = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]) @ near[:3, :3]
     out[:3, 3] = m0[:3, 3] + a * (m1[:3, 3] - m0[:3, 3])
     return out
+
+
+def _rotate(matrices: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """(N, 3) rows each multiplied by its own (N, 3, 3) matrix."""
+    return matrices[:, :, 0] * rows[:, 0:1] + matrices[:, :, 1] * rows[:, 1:2] + matrices[:, :, 2] * rows[:, 2:3]
+
+
+def project_batch(points_m: np.ndarray, camera_from_sensor_m: np.ndarray, intrinsic: np.ndarray,
+                  image_size_px: np.ndarray, min_depth_m: float = 1.0,
+                  border_px: float = 1.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Steps 1-5 for many keyframes at once, one transform and camera per row: (uv_px (N, 2), depth_m (N,), kept (N,)).
+
+    points_m (N, 3) sensor frame; camera_from_sensor_m (N, 4, 4); intrinsic (N, 3, 3); image_size_px (N, 2) W, H.
+    """
+    cam = _rotate(camera_from_sensor_m[:, :3, :3], points_m) + camera_from_sensor_m[:, :3, 3]
+    uvw = _rotate(intrinsic, cam)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        uv = uvw[:, :2] / uvw[:, 2:3]
+    kept = in_image(uv, cam[:, 2], image_size_px[:, 0], image_size_px[:, 1], min_depth_m, border_px)
+    return uv, cam[:, 2], kept
+
+
+def project_boxes_batch(corners_global_m: np.ndarray, camera_from_global_m: np.ndarray, intrinsic: np.ndarray,
+                        image_size_px: np.ndarray, near_m: float = 0.1) -> tuple[np.ndarray, np.ndarray]:
+    """`project_boxes` with one camera per box: corners (M, 8, 3), camera_from_global_m (M, 4, 4), intrinsic
+    (M, 3, 3), image_size_px (M, 2) -> (xyxy (M, 4), valid (M,))."""
+    cam = corners_global_m @ camera_from_global_m[:, :3, :3].transpose(0, 2, 1) + camera_from_global_m[:, None, :3, 3]
+    front = cam[..., 2] > near_m  # (M, 8)
+    uvw = cam @ intrinsic.transpose(0, 2, 1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        uv = uvw[..., :2] / uvw[..., 2:3]  # (M, 8, 2)
+    lo = np.where(front[..., None], uv, np.inf).min(axis=1)
+    hi = np.where(front[..., None], uv, -np.inf).max(axis=1)
+    lo, hi = np.clip(lo, 0, image_size_px), np.clip(hi, 0, image_size_px)
+    xyxy = np.concatenate([lo, hi], axis=1).reshape(-1, 4)
+    valid = front.any(axis=1) & (xyxy[:, 2] > xyxy[:, 0]) & (xyxy[:, 3] > xyxy[:, 1])
+    return np.where(valid[:, None], xyxy, 0.0), valid

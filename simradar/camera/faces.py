@@ -2,11 +2,14 @@
 
 Each face is a planar parallelogram with corners c0..c3 (c0 top-a, c1 top-b, c2 bottom-b, c3 bottom-a for the
 vertical faces); a point on it is P(s, h) = c3 + s (c2 - c3) + h (c0 - c3) with s, h in [0, 1] (h = height share).
-Details (windows, wheels, lights) are sub-rectangles in (s, h) that share the face's plane.
+Details (windows, wheels, lights) are sub-rectangles in (s, h) that share the face's plane; only vehicle faces
+have them. What does not change between frames (corners, normals, face centres of static scenery) is computed once
+per scenery `Boxes` object: a scene's snapshots share it by reference.
 """
 from __future__ import annotations
 
 import functools
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -61,6 +64,7 @@ def _detail_templates() -> np.ndarray:
 
 
 DETAIL_TEMPLATES = _detail_templates()
+HAS_DETAILS = DETAIL_TEMPLATES[..., 4].any(axis=-1)  # (4 classes, 6 faces)
 
 
 @functools.lru_cache(maxsize=256)
@@ -76,21 +80,17 @@ def body_class(category: str) -> int:
 
 
 @dataclass(frozen=True)
-class VisibleFaces:
-    """F box faces that face the camera, camera frame."""
+class BoxFaceGeometry:
+    """What face selection needs of N boxes, global frame."""
 
-    box_index: np.ndarray  # (F,) index into the Boxes they came from
-    face_type: np.ndarray  # (F,) FRONT .. BOTTOM
-    corners_camera_m: np.ndarray  # (F, 4, 3) c0..c3
-    normal_global: np.ndarray  # (F, 3) outward unit normal, global frame
-    normal_camera: np.ndarray  # (F, 3) outward unit normal, camera frame
-    offset_camera_m: np.ndarray  # (F,) d of the face plane n . p = d in the camera frame (< 0 when it faces the camera)
-    center_depth_m: np.ndarray  # (F,) camera-frame z of the face centre
-    details_camera_m: np.ndarray  # (F, MAX_DETAILS, 4, 3) detail quads on the face
-    detail_code: np.ndarray  # (F, MAX_DETAILS) colour codes, 0 = none
+    corners_global_m: np.ndarray  # (N, 8, 3) geometry.box_corners order
+    normals_global: np.ndarray  # (N, 6, 3) outward unit normals, FRONT .. BOTTOM
+    face_center_global_m: np.ndarray  # (N, 6, 3)
+    body_class: np.ndarray  # (N,) CAR .. SCENERY
 
-    def __len__(self) -> int:
-        return len(self.box_index)
+    @staticmethod
+    def concatenate(parts: "list[BoxFaceGeometry]") -> "BoxFaceGeometry":
+        return BoxFaceGeometry(*(np.concatenate([getattr(p, f) for p in parts]) for f in BoxFaceGeometry.__dataclass_fields__))
 
 
 def _face_normals_global(yaw_rad: np.ndarray) -> np.ndarray:
@@ -103,12 +103,66 @@ def _face_normals_global(yaw_rad: np.ndarray) -> np.ndarray:
     )
 
 
+def box_face_geometry(boxes: Boxes) -> BoxFaceGeometry:
+    """Corners, face normals, face centres and look class of `boxes`."""
+    normals = _face_normals_global(np.asarray(boxes.yaw_global_rad, dtype=float))
+    half = np.asarray(boxes.size_wlh_m, dtype=float)[:, [1, 1, 0, 0, 2, 2]] * 0.5  # (N, 6) centre -> face distance
+    centres = np.asarray(boxes.center_global_m, dtype=float)[:, None, :] + normals * half[..., None]
+    classes = np.array([body_class(c) for c in boxes.category], dtype=int)
+    return BoxFaceGeometry(boxes.corners_global_m.reshape(-1, 8, 3), normals, centres, classes)
+
+
+# Geometry of static Boxes (a scene's scenery), computed once per object while it is alive.
+_STATIC: dict[int, tuple[weakref.ref, BoxFaceGeometry]] = {}
+
+
+def cached_box_face_geometry(boxes: Boxes) -> BoxFaceGeometry:
+    """`box_face_geometry(boxes)` for boxes that never change (static scenery), cached while `boxes` is alive."""
+    key = id(boxes)
+    hit = _STATIC.get(key)
+    if hit is not None and hit[0]() is boxes:
+        return hit[1]
+    geometry = box_face_geometry(boxes)
+    for array in (geometry.corners_global_m, geometry.normals_global, geometry.face_center_global_m, geometry.body_class):
+        array.flags.writeable = False
+    _STATIC[key] = (weakref.ref(boxes, lambda _ref, key=key: _STATIC.pop(key, None)), geometry)
+    return geometry
+
+
+@dataclass(frozen=True)
+class VisibleFaces:
+    """F box faces that face the camera, camera frame; G of them (vehicle faces) carry painted details."""
+
+    box_index: np.ndarray  # (F,) index into the Boxes they came from
+    face_type: np.ndarray  # (F,) FRONT .. BOTTOM
+    corners_camera_m: np.ndarray  # (F, 4, 3) c0..c3
+    normal_global: np.ndarray  # (F, 3) outward unit normal, global frame
+    normal_camera: np.ndarray  # (F, 3) outward unit normal, camera frame
+    offset_camera_m: np.ndarray  # (F,) d of the face plane n . p = d in the camera frame (< 0 when it faces the camera)
+    center_depth_m: np.ndarray  # (F,) camera-frame z of the face centre
+    detailed: np.ndarray  # (G,) indices of the faces with details
+    details_camera_m: np.ndarray  # (G, MAX_DETAILS, 4, 3) detail quads on those faces
+    detail_code: np.ndarray  # (G, MAX_DETAILS) colour codes, 0 = none
+
+    def __len__(self) -> int:
+        return len(self.box_index)
+
+
 def visible_faces(
-    boxes: Boxes, camera_from_global: RigidTransform, intrinsic: np.ndarray, size_px: tuple[int, int], near_m: float
+    boxes: Boxes,
+    camera_from_global: RigidTransform,
+    intrinsic: np.ndarray,
+    size_px: tuple[int, int],
+    near_m: float,
+    geometry: BoxFaceGeometry | None = None,
 ) -> VisibleFaces:
-    """Faces of `boxes` that face the camera and may fall in the image (boxes outside the view frustum dropped)."""
+    """Faces of `boxes` that face the camera and may fall in the image (boxes outside the view frustum dropped).
+
+    `geometry` is `box_face_geometry(boxes)` when the caller has it (cached for scenery)."""
+    geometry = box_face_geometry(boxes) if geometry is None else geometry
     width_px, height_px = size_px
-    corners_camera = camera_from_global.apply(boxes.corners_global_m.reshape(-1, 3)).reshape(-1, 8, 3)
+    rot, shift = camera_from_global.rotation, camera_from_global.translation_m
+    corners_camera = geometry.corners_global_m @ rot.T + shift  # (N, 8, 3)
     x, y, z = corners_camera[..., 0], corners_camera[..., 1], corners_camera[..., 2]
     fx, fy, cx, cy = intrinsic[0, 0], intrinsic[1, 1], intrinsic[0, 2], intrinsic[1, 2]
     # A box is outside the frustum when all its corners are beyond one of its planes (through the optical centre).
@@ -119,24 +173,24 @@ def visible_faces(
         | np.all(fy * y + (cy + 1.0) * z < 0, axis=1)
         | np.all(fy * y + (cy - height_px) * z > 0, axis=1)
     )
-    normals = _face_normals_global(np.asarray(boxes.yaw_global_rad, dtype=float))  # (N, 6, 3)
-    half = np.asarray(boxes.size_wlh_m, dtype=float)[:, [1, 1, 0, 0, 2, 2]] * 0.5  # (N, 6) centre -> face distance
-    face_center_global = boxes.center_global_m[:, None, :] + normals * half[..., None]
-    camera_global = camera_from_global.inverse().translation_m
-    facing = np.einsum("nfk,nfk->nf", normals, face_center_global - camera_global) < -1e-9
-    box_index, face_type = np.nonzero(facing & ~outside[:, None])
+    inside = np.flatnonzero(~outside)
+    normals = geometry.normals_global[inside]
+    camera_global = -rot.T @ shift
+    facing = np.einsum("nfk,nfk->nf", normals, geometry.face_center_global_m[inside] - camera_global) < -1e-9
+    local, face_type = np.nonzero(facing)
+    box_index = inside[local]
 
     corners = corners_camera[box_index[:, None], FACE_CORNERS[face_type]]  # (F, 4, 3)
-    normal_global = normals[box_index, face_type]
-    normal_camera = camera_from_global.rotate(normal_global)
+    normal_global = normals[local, face_type]
+    normal_camera = normal_global @ rot.T
     offset = np.einsum("fk,fk->f", normal_camera, corners[:, 0])
-    classes = np.array([body_class(c) for c in boxes.category], dtype=int)[box_index]
-    templates = DETAIL_TEMPLATES[classes, face_type] if len(box_index) else np.zeros((0, MAX_DETAILS, 5))
-    s0, s1, h0, h1 = (templates[..., k][..., None, None] for k in range(4))  # (F, D, 1, 1)
-    s = np.concatenate([s0, s1, s1, s0], axis=2)  # (F, D, 4, 1): quad corners (s0,h1) (s1,h1) (s1,h0) (s0,h0)
+    classes = geometry.body_class[box_index]
+    detailed = np.flatnonzero(HAS_DETAILS[classes, face_type])
+    templates = DETAIL_TEMPLATES[classes[detailed], face_type[detailed]]  # (G, D, 5)
+    s0, s1, h0, h1 = (templates[..., k][..., None, None] for k in range(4))  # (G, D, 1, 1)
+    s = np.concatenate([s0, s1, s1, s0], axis=2)  # (G, D, 4, 1): quad corners (s0,h1) (s1,h1) (s1,h0) (s0,h0)
     h = np.concatenate([h1, h1, h0, h0], axis=2)
-    c0, c2, c3 = (corners[:, None, None, k] for k in (0, 2, 3))
-    details = c3 + s * (c2 - c3) + h * (c0 - c3)
+    c0, c2, c3 = (corners[detailed][:, None, None, k] for k in (0, 2, 3))
     return VisibleFaces(
         box_index=box_index,
         face_type=face_type,
@@ -145,6 +199,7 @@ def visible_faces(
         normal_camera=normal_camera,
         offset_camera_m=offset,
         center_depth_m=corners[:, :, 2].mean(axis=1),
-        details_camera_m=details,
+        detailed=detailed,
+        details_camera_m=c3 + s * (c2 - c3) + h * (c0 - c3),
         detail_code=templates[..., 4].astype(int),
     )

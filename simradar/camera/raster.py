@@ -1,6 +1,9 @@
-"""A true z-buffer over planar faces: 1 / z is affine in the pixel (u, v) on a plane, so each face is filled over
-its bounding rectangle from its plane coefficients, masked by its projected polygon, and kept where nearer.
+"""A true z-buffer over planar faces: 1 / z is affine in the pixel (u, v) on a plane, so each face's pixels get their
+inverse depth from its plane coefficients and are kept where nearer than what the buffer holds.
 
+Large (and near-plane clipped) faces are filled one by one over their bounding rectangles, masked by their polygon
+drawn with OpenCV. Small faces, the many far ones, go through one vectorised pass: each pixel row of each face gives
+a span of pixel centres inside its quad (from its edge equations), and only those pixels are generated and tested.
 Buffers written in place: `inverse_depth` (H, W) float32, 1 / z along the optical axis (0 = nothing: sky),
 `rgb` (H, W, 3) uint8 and `instance` (H, W) uint16.
 """
@@ -18,20 +21,23 @@ SHIFT_BITS = 2  # sub-pixel bits of the polygon vertices handed to OpenCV
 _SCALE = float(1 << SHIFT_BITS)
 MAX_VERTICES = 6  # a quad clipped by one plane has at most 5; polygons are padded by repeating their last vertex
 MIN_AREA_PX2 = 0.25  # faces that project smaller than this cover no pixel centre reliably and are skipped
-SMALL_RECT_PX2 = 400  # faces whose rectangle is at most this are rasterised together in one vectorised pass
+SMALL_RECT_PX2 = 1600  # faces whose rectangle is at most this are rasterised together in one vectorised pass
 
 
 @dataclass(frozen=True)
 class FacePolygons:
-    """R faces ready to fill: rectangles, plane coefficients and projected polygons (absolute pixels)."""
+    """R faces ready to fill: rectangles, plane coefficients and projected polygons (absolute pixels).
+
+    G of them (`detailed`) carry detail polygons (windows, wheels, lights)."""
 
     face: np.ndarray  # (R,) index into the VisibleFaces
     rect_px: np.ndarray  # (R, 4) x0, y0, x1, y1 (exclusive ends), inside the image
     inverse_depth_coef: np.ndarray  # (R, 3) a, b, c with 1 / z = a u + b v + c
     body_uv: np.ndarray  # (R, MAX_VERTICES, 2) float pixels, convex, padded by repeating the last vertex
-    details_uv: np.ndarray  # (R, MAX_DETAILS, MAX_VERTICES, 2) detail polygons on the face, same convention
-    detail_code: np.ndarray  # (R, MAX_DETAILS) colour code of each detail polygon, 0 = none
     clipped: np.ndarray  # (R,) bool: the face crossed the near plane (its polygons may have 5 vertices)
+    detailed: np.ndarray  # (G,) indices into the R faces that carry details
+    details_uv: np.ndarray  # (G, MAX_DETAILS, MAX_VERTICES, 2) detail polygons on those faces, same convention
+    detail_code: np.ndarray  # (G, MAX_DETAILS) colour code of each detail polygon, 0 = none
 
     def __len__(self) -> int:
         return len(self.face)
@@ -49,52 +55,59 @@ def _padded(polygon_uv: np.ndarray) -> np.ndarray:
     return np.concatenate([polygon_uv, np.repeat(polygon_uv[-1:], MAX_VERTICES - len(polygon_uv), axis=0)])
 
 
-def _clipped_uv(
-    faces: VisibleFaces, i: int, intrinsic: np.ndarray, near_m: float
-) -> tuple[np.ndarray | None, np.ndarray, np.ndarray]:
-    """Face i clipped to z >= near_m and projected: body (MAX_VERTICES, 2) or None, details, detail codes."""
-    body = clip_polygon_near(faces.corners_camera_m[i], near_m)
+def _clipped_details(details_camera_m: np.ndarray, codes: np.ndarray, intrinsic: np.ndarray, near_m: float):
+    """Detail quads (MAX_DETAILS, 4, 3) of one face clipped to z >= near_m: (MAX_DETAILS, MAX_VERTICES, 2), codes."""
     details = np.zeros((MAX_DETAILS, MAX_VERTICES, 2))
-    codes = np.zeros(MAX_DETAILS, int)
-    if len(body) < 3:
-        return None, details, codes
-    for j in np.flatnonzero(faces.detail_code[i]):
-        sub = clip_polygon_near(faces.details_camera_m[i, j], near_m)
+    out = np.zeros(MAX_DETAILS, int)
+    for j in np.flatnonzero(codes):
+        sub = clip_polygon_near(details_camera_m[j], near_m)
         if len(sub) >= 3:
-            details[j], codes[j] = _padded(project_polygon(sub, intrinsic)), faces.detail_code[i, j]
-    return _padded(project_polygon(body, intrinsic)), details, codes
+            details[j], out[j] = _padded(project_polygon(sub, intrinsic)), codes[j]
+    return details, out
 
 
 def face_polygons(faces: VisibleFaces, intrinsic: np.ndarray, size_px: tuple[int, int], near_m: float) -> FacePolygons:
     """Clip faces to the near plane, project them, and keep those that cover part of the image."""
     n = len(faces)
     body = np.zeros((n, MAX_VERTICES, 2))
-    details = np.zeros((n, MAX_DETAILS, MAX_VERTICES, 2))
-    codes = faces.detail_code.copy()
     valid = np.ones(n, bool)
     in_front = faces.corners_camera_m[:, :, 2].min(axis=1) >= near_m
     # The usual case, vectorised: nothing to clip. Quads are padded by repeating their last corner.
     pad = [0, 1, 2, 3] + [3] * (MAX_VERTICES - 4)
-    body[in_front] = project_polygon(faces.corners_camera_m[in_front][:, pad], intrinsic)
-    details[in_front] = project_polygon(faces.details_camera_m[in_front][:, :, pad], intrinsic)
+    front = np.flatnonzero(in_front)
+    body[front] = project_polygon(faces.corners_camera_m[front][:, pad], intrinsic)
     for i in np.flatnonzero(~in_front):  # faces crossing the near plane (boxes beside or behind the camera)
-        uv, details[i], codes[i] = _clipped_uv(faces, i, intrinsic, near_m)
-        valid[i] = uv is not None
-        if uv is not None:
-            body[i] = uv
+        clipped = clip_polygon_near(faces.corners_camera_m[i], near_m)
+        valid[i] = len(clipped) >= 3
+        if valid[i]:
+            body[i] = _padded(project_polygon(clipped, intrinsic))
     x, y = body[..., 0], body[..., 1]
     area = 0.5 * np.abs(np.sum(x * np.roll(y, -1, axis=1) - np.roll(x, -1, axis=1) * y, axis=1))
     lo = np.maximum(np.floor(body.min(axis=1)), 0).astype(int)
     hi = np.minimum(np.ceil(body.max(axis=1)).astype(int) + 1, np.array(size_px))
     keep = np.flatnonzero(valid & (area >= MIN_AREA_PX2) & np.all(hi > lo, axis=1))
+
+    # Details of the kept faces that have them.
+    row_of_face = np.full(n, -1)
+    row_of_face[keep] = np.arange(len(keep))
+    rows = row_of_face[faces.detailed]
+    kept = np.flatnonzero(rows >= 0)
+    source, detailed = faces.detailed[kept], rows[kept]
+    details = np.zeros((len(kept), MAX_DETAILS, MAX_VERTICES, 2))
+    codes = faces.detail_code[kept].copy()
+    whole = in_front[source]
+    details[whole] = project_polygon(faces.details_camera_m[kept[whole]][:, :, pad], intrinsic)
+    for g in np.flatnonzero(~whole):
+        details[g], codes[g] = _clipped_details(faces.details_camera_m[kept[g]], codes[g], intrinsic, near_m)
     return FacePolygons(
         face=keep,
         rect_px=np.concatenate([lo[keep], hi[keep]], axis=1),
         inverse_depth_coef=plane_inverse_depth(faces.normal_camera[keep], faces.offset_camera_m[keep], intrinsic),
         body_uv=body[keep],
-        details_uv=details[keep],
-        detail_code=codes[keep],
         clipped=~in_front[keep],
+        detailed=detailed,
+        details_uv=details,
+        detail_code=codes,
     )
 
 
@@ -111,22 +124,28 @@ def rasterise(
     """Depth-test every face into `inverse_depth`, `rgb` and `instance` in place (nearer = larger 1 / z wins).
 
     `colour_rgb` (R, N_CODES, 3) uint8 colour of each code on each face, `instance_value` (R,) its instance id;
-    `u_px` (W,), `v_px` (H,) float32 pixel coordinates. Small faces go through one vectorised pass, the others
-    are filled one by one over their rectangles; both test against the same buffer, so the order is immaterial.
+    `u_px` (W,), `v_px` (H,) float32 pixel coordinates. The buffers must be C-contiguous. Small faces go through
+    one vectorised pass, the others are filled one by one; both test against the same buffer, so the order is
+    immaterial.
     """
+    if not all(b.flags.c_contiguous for b in (inverse_depth, rgb, instance)):
+        raise ValueError("rasterise needs C-contiguous inverse_depth, rgb and instance buffers")
     r = polygons.rect_px
     small = ~polygons.clipped & ((r[:, 2] - r[:, 0]) * (r[:, 3] - r[:, 1]) <= SMALL_RECT_PX2)
-    _fill_each(polygons, np.flatnonzero(~small), colour_rgb, instance_value, inverse_depth, rgb, instance, u_px, v_px)
-    _fill_small(polygons, np.flatnonzero(small), colour_rgb, instance_value, inverse_depth, rgb, instance)
+    detail_row = np.full(len(polygons), -1)
+    detail_row[polygons.detailed] = np.arange(len(polygons.detailed))
+    _fill_each(polygons, np.flatnonzero(~small), detail_row, colour_rgb, instance_value, inverse_depth, rgb, instance,
+               u_px, v_px)
+    _fill_small(polygons, np.flatnonzero(small), detail_row, colour_rgb, instance_value, inverse_depth, rgb, instance)
 
 
-def _fill_each(polygons, idx, colour_rgb, instance_value, inverse_depth, rgb, instance, u_px, v_px) -> None:
+def _fill_each(polygons, idx, detail_row, colour_rgb, instance_value, inverse_depth, rgb, instance, u_px, v_px):
     """One face at a time over its rectangle, masked by its polygon drawn with OpenCV."""
     origin = polygons.rect_px[idx, None, :2].astype(float)
     bodies = np.round((polygons.body_uv[idx] - origin) * _SCALE).astype(np.int32)
-    details = np.round((polygons.details_uv[idx] - origin[:, None]) * _SCALE).astype(np.int32)
-    codes = polygons.detail_code[idx]
-    has_details = codes.any(axis=1).tolist()
+    rows = detail_row[idx]
+    details = np.round((polygons.details_uv[np.maximum(rows, 0)] - origin[:, None]) * _SCALE).astype(np.int32)
+    codes = polygons.detail_code[np.maximum(rows, 0)]
     coefs = polygons.inverse_depth_coef[idx].astype(np.float32)
     colours = colour_rgb[idx].tolist()
     values = instance_value[idx].tolist()
@@ -143,7 +162,7 @@ def _fill_each(polygons, idx, colour_rgb, instance_value, inverse_depth, rgb, in
         face_colours = colours[k]
         paint = np.empty((*shape, 3), np.uint8)
         cv2.rectangle(paint, (0, 0), (shape[1], shape[0]), face_colours[BODY], -1)  # far faster than numpy fill
-        if has_details[k]:
+        if rows[k] >= 0:
             for code, poly in zip(codes[k].tolist(), details[k]):
                 if code:
                     cv2.fillConvexPoly(paint, poly, face_colours[code], cv2.LINE_8, SHIFT_BITS)
@@ -168,39 +187,66 @@ def _inside(px: np.ndarray, py: np.ndarray, edges: np.ndarray) -> np.ndarray:
     return inside
 
 
-def _fill_small(polygons, idx, colour_rgb, instance_value, inverse_depth, rgb, instance) -> None:
-    """All small, unclipped faces at once: every pixel centre of every rectangle tested against its quad."""
+def _row_spans(quads_uv: np.ndarray, rect_px: np.ndarray):
+    """Pixel centres inside convex quads (S, 4, 2), row by row within their rectangles (S, 4).
+
+    Returns per non-empty span: (K,) quad index, (K,) row y, (K,) first column, (K,) pixel count. A pixel centre
+    (x, y) is inside when A x + B y + C >= 0 for every edge: per row, a lower bound on x from the edges with A > 0,
+    an upper bound from those with A < 0, and no pixel if an edge with A = 0 excludes the row."""
+    edges = _edge_functions(quads_uv)  # (S, 4, 3)
+    height = rect_px[:, 3] - rect_px[:, 1]
+    quad = np.repeat(np.arange(len(rect_px)), height)
+    y = np.arange(len(quad)) - np.repeat(np.cumsum(height) - height, height) + rect_px[quad, 1]
+    e = edges[quad]  # (K, 4, 3)
+    a = e[..., 0]
+    value = e[..., 1] * y[:, None] + e[..., 2]  # (K, 4): the edge function at x = 0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        bound = -value / a
+    lower = np.ceil(np.max(np.where(a > 0, bound, -np.inf), axis=1))
+    upper = np.floor(np.min(np.where(a < 0, bound, np.inf), axis=1))
+    first = np.maximum(lower, rect_px[quad, 0])
+    last = np.minimum(upper, rect_px[quad, 2] - 1)
+    ok = np.all((a != 0) | (value >= 0), axis=1) & (last >= first)
+    first = first[ok].astype(int)
+    return quad[ok], y[ok], first, last[ok].astype(int) - first + 1
+
+
+def _fill_small(polygons, idx, detail_row, colour_rgb, instance_value, inverse_depth, rgb, instance) -> None:
+    """All small, unclipped faces at once: the pixels inside their quads, depth-tested against the buffer."""
     if not len(idx):
         return
-    x0, y0, x1, y1 = polygons.rect_px[idx].T
-    w = x1 - x0
-    count = w * (y1 - y0)
-    per_pixel = lambda a: np.repeat(a, count, axis=0)  # noqa: E731  per-face values onto the face's pixels
-    face = per_pixel(np.arange(len(idx)))  # (P,) position in idx of each candidate pixel
-    local = np.arange(len(face)) - per_pixel(np.cumsum(count) - count)
-    width = per_pixel(w)
-    px, py = per_pixel(x0) + local % width, per_pixel(y0) + local // width
-    pxf, pyf = px.astype(float), py.astype(float)
-    coef = per_pixel(polygons.inverse_depth_coef[idx])
-    inv = (coef[:, 0] * pxf + coef[:, 1] * pyf + coef[:, 2]).astype(np.float32)
-    keep = _inside(pxf, pyf, per_pixel(_edge_functions(polygons.body_uv[idx, :4]))) & (inv > inverse_depth[py, px])
-    face, px, py, inv = face[keep], px[keep], py[keep], inv[keep]
-    if not len(face):
+    quad, y, x0, count = _row_spans(polygons.body_uv[idx, :4], polygons.rect_px[idx])
+    span = np.repeat(np.arange(len(quad)), count)
+    local = np.arange(len(span)) - np.repeat(np.cumsum(count) - count, count)  # column offset within the span
+    width = inverse_depth.shape[1]
+    flat = np.repeat(y * width + x0, count) + local
+    coef = polygons.inverse_depth_coef[idx[quad]]  # (K, 3)
+    inv_start = coef[:, 0] * x0 + coef[:, 1] * y + coef[:, 2]
+    inv = (inv_start[span] + coef[span, 0] * local).astype(np.float32)
+    depth_buffer = inverse_depth.reshape(-1)
+    keep = np.flatnonzero(inv > depth_buffer[flat])
+    if not len(keep):
         return
+    face, flat, inv = quad[span[keep]], flat[keep], inv[keep]
+    # Several small faces may share a pixel: keep the nearest (largest 1 / z) of each, the first face on ties.
+    # 1 / z > 0 here, so its float32 bit pattern orders like its value: one int64 key sorts by (pixel, -1 / z).
+    key = (flat.astype(np.int64) << 32) | (0xFFFFFFFF - inv.view(np.uint32).astype(np.int64))
+    order = np.argsort(key, kind="stable")
+    flat_sorted = flat[order]
+    first = order[np.concatenate([[True], flat_sorted[1:] != flat_sorted[:-1]])]
+    face, flat, inv = face[first], flat[first], inv[first]
     code = np.full(len(face), BODY)
-    codes = polygons.detail_code[idx]
-    detailed = np.flatnonzero(codes[face].any(axis=1))  # pixels of vehicle faces
-    for j in np.flatnonzero(codes.any(axis=0)):  # details in drawing order: later ones win
-        on = detailed[codes[face[detailed], j] > 0]
-        if len(on):
-            edges = _edge_functions(polygons.details_uv[idx, j, :4])[face[on]]
-            hit = on[_inside(px[on].astype(float), py[on].astype(float), edges)]
-            code[hit] = codes[face[hit], j]
-    # Several small faces may share a pixel: keep the nearest (largest 1 / z) of each.
-    flat = py * inverse_depth.shape[1] + px
-    order = np.lexsort((-inv, flat))
-    first = order[np.concatenate([[True], np.diff(flat[order]) != 0])]
-    fy, fx = py[first], px[first]
-    inverse_depth[fy, fx] = inv[first]
-    rgb[fy, fx] = colour_rgb[idx[face[first]], code[first]]
-    instance[fy, fx] = instance_value[idx[face[first]]]
+    rows = detail_row[idx[face]]
+    detailed = np.flatnonzero(rows >= 0)  # pixels of vehicle faces
+    if len(detailed):
+        px, py = (flat[detailed] % width).astype(float), (flat[detailed] // width).astype(float)
+        codes = polygons.detail_code[rows[detailed]]  # (P, MAX_DETAILS)
+        for j in np.flatnonzero(codes.any(axis=0)):  # details in drawing order: later ones win
+            on = np.flatnonzero(codes[:, j] > 0)
+            if len(on):
+                edges = _edge_functions(polygons.details_uv[rows[detailed[on]], j, :4])
+                hit = on[_inside(px[on], py[on], edges)]
+                code[detailed[hit]] = codes[hit, j]
+    depth_buffer[flat] = inv
+    rgb.reshape(-1, 3)[flat] = colour_rgb[idx[face], code]
+    instance.reshape(-1)[flat] = instance_value[idx[face]]

@@ -1,10 +1,12 @@
 """Ground grain anchored to the world: a fixed random tile tiled over the global ground plane (z = 0), so that
 asphalt moves with the scene like real road texture does (optical flow needs it) instead of staying flat grey.
 
-Per camera (cached): the ego-frame ground point of each pixel in the textured band (ground closer than
-`max_range_m`) and a fade weight that goes to 0 with range (far ground is below one texel per pixel: no
-aliasing). Per frame: those points move with the ego pose into the global frame and index the tile (cv2.remap,
-wrapping), and the grain is added to the RGB in place.
+Pixel -> ground is a homography (a plane seen by a pinhole), so per frame one `cv2.warpPerspective` samples the
+tile: image pixel -> ego-frame ground point (per camera, cached) -> global texel (per frame: ego yaw and position
+modulo one tile period). The tile is stored pre-repeated over a square that holds every ground point closer
+than `max_range_m` for any ego position within one period, so the warp needs no wrapping border (OpenCV's
+wrapping warp is an order of magnitude slower). A fade weight (per camera) takes the grain to 0 with range (far
+ground is below one texel per pixel: no aliasing), and the grain is added to the RGB in place.
 """
 from __future__ import annotations
 
@@ -21,15 +23,27 @@ from simradar.world import EgoState
 TILE_TEXELS = 512
 TEXEL_M = 0.06  # one tile texel on the ground, m (the tile repeats every 30.72 m)
 TILE_SEED = 1701  # fixed: the road's grain is part of the world model
+TILE_LEVELS = 127.0  # the repeated tile is stored as uint8 128 + TILE_LEVELS * value / max|value|
+TILE_ZERO = 128
 
 
 @dataclass(frozen=True)
 class GroundGrain:
     row0: int  # first textured image row
-    ground_x_ego_texels: np.ndarray  # (rows, W) float32 ego-frame ground x of each pixel, in texels
-    ground_y_ego_texels: np.ndarray  # (rows, W) float32
-    weight: np.ndarray  # (rows, W) float32 grain amplitude in DN per unit tile value
+    ego_ground_from_pixel: np.ndarray  # (3, 3) homography: (u, v - row0, 1) -> homogeneous ego-frame ground (x, y) m
+    weight: np.ndarray  # (rows, W) float32 grain amplitude in DN per stored tile level (0 beyond max_range_m)
+    bias: np.ndarray  # (rows, W) float32 TILE_ZERO * weight: the weight times the stored zero level
     tile: np.ndarray  # (TILE_TEXELS, TILE_TEXELS) float32, zero mean, unit std
+    repeated: np.ndarray  # (S, S) uint8: the tile repeated, texel (i, j) at tile texel ((i, j) - origin) mod TILE
+    origin_texels: int  # repeated-tile texel of the global ground point (0, 0) + k periods
+
+
+def _tile() -> np.ndarray:
+    rng = np.random.default_rng(TILE_SEED)
+    pad = 8  # blur a wrapped copy so the tile stays seamless
+    noise = np.pad(rng.normal(0.0, 1.0, (TILE_TEXELS, TILE_TEXELS)).astype(np.float32), pad, mode="wrap")
+    tile = cv2.GaussianBlur(noise, (0, 0), 1.2)[pad:-pad, pad:-pad]
+    return ((tile - tile.mean()) / tile.std()).astype(np.float32)
 
 
 @functools.lru_cache(maxsize=8)
@@ -39,7 +53,8 @@ def ground_grain(camera: CameraConfig, amplitude_dn: float = 14.0, max_range_m: 
     uu, vv = np.meshgrid(np.arange(w, dtype=float), np.arange(h, dtype=float))
     rays_ego = pixels_to_rays(np.stack([uu.ravel(), vv.ravel()], -1), camera.intrinsic) @ camera.extrinsic.rotation.T
     rays_ego = rays_ego.reshape(h, w, 3)
-    height_m = camera.extrinsic.translation_m[2]
+    centre_m = camera.extrinsic.translation_m
+    height_m = centre_m[2]
     with np.errstate(divide="ignore", invalid="ignore"):
         t = np.where(rays_ego[..., 2] < 0, -height_m / rays_ego[..., 2], np.inf)  # ray parameter to z = 0
     range_m = t * np.linalg.norm(rays_ego, axis=-1)
@@ -47,35 +62,44 @@ def ground_grain(camera: CameraConfig, amplitude_dn: float = 14.0, max_range_m: 
     if len(rows) == 0:
         return None
     row0 = int(rows[0])
-    band = slice(row0, h)
-    t_band = np.where(np.isfinite(t[band]), t[band], 0.0)
-    ground = camera.extrinsic.translation_m + rays_ego[band] * t_band[..., None]
-    fade = np.clip(1.0 - range_m[band] / max_range_m, 0.0, 1.0)
-    rng = np.random.default_rng(TILE_SEED)
-    pad = 8  # blur a wrapped copy so the tile stays seamless
-    noise = np.pad(rng.normal(0.0, 1.0, (TILE_TEXELS, TILE_TEXELS)).astype(np.float32), pad, mode="wrap")
-    tile = cv2.GaussianBlur(noise, (0, 0), 1.2)[pad:-pad, pad:-pad]
-    tile = (tile - tile.mean()) / tile.std()
-    return GroundGrain(row0, (ground[..., 0] / TEXEL_M).astype(np.float32), (ground[..., 1] / TEXEL_M).astype(np.float32),
-                       (amplitude_dn * fade).astype(np.float32), tile.astype(np.float32))
+    # ray_ego(u, v) = A (u, v, 1); its ground point c + t ray with t = -h / ray_z is, in homogeneous form,
+    # (c_x ray_z - h ray_x, c_y ray_z - h ray_y, ray_z); negated so that the last coordinate is > 0 on the ground.
+    a = camera.extrinsic.rotation @ np.linalg.inv(camera.intrinsic) @ np.array([[1, 0, 0], [0, 1, row0], [0, 0, 1.0]])
+    homography = -np.stack([centre_m[0] * a[2] - height_m * a[0], centre_m[1] * a[2] - height_m * a[1], a[2]])
+    fade = np.clip(1.0 - range_m[row0:] / max_range_m, 0.0, 1.0)
+    tile = _tile()
+    # Ground points in reach lie within max_range_m (+ the camera's offset from the ego origin) of the ego.
+    reach = int(np.ceil((max_range_m + np.hypot(centre_m[0], centre_m[1])) / TEXEL_M)) + 2
+    size = TILE_TEXELS + 2 * reach
+    index = (np.arange(size) - reach) % TILE_TEXELS
+    levels = np.round(TILE_ZERO + TILE_LEVELS * tile / np.abs(tile).max()).astype(np.uint8)
+    weight = (amplitude_dn * fade * np.abs(tile).max() / TILE_LEVELS).astype(np.float32)
+    return GroundGrain(row0, homography, weight, weight * np.float32(TILE_ZERO), tile,
+                       np.ascontiguousarray(levels[index[:, None], index[None, :]]), reach)
+
+
+def grain_offset_dn(ego: EgoState, camera: CameraConfig) -> np.ndarray | None:
+    """(rows, W) float32 signed grain of the ground band (rows from `ground_grain(camera).row0`), DN."""
+    grain = ground_grain(camera)
+    if grain is None:
+        return None
+    c, s = np.cos(ego.yaw_global_rad), np.sin(ego.yaw_global_rad)
+    # The tile is periodic: only the ego position modulo one period matters.
+    period_m = TILE_TEXELS * TEXEL_M
+    px, py = (float(v) % period_m / TEXEL_M + grain.origin_texels for v in ego.position_global_m[:2])
+    # ego ground (m) -> repeated-tile texels: rotate by the ego yaw, scale, shift by the ego position.
+    texel_from_ego = np.array([[c / TEXEL_M, -s / TEXEL_M, px], [s / TEXEL_M, c / TEXEL_M, py], [0.0, 0.0, 1.0]])
+    rows, width = grain.weight.shape
+    levels = cv2.warpPerspective(grain.repeated, texel_from_ego @ grain.ego_ground_from_pixel, (width, rows),
+                                 flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP, borderMode=cv2.BORDER_CONSTANT,
+                                 borderValue=TILE_ZERO)
+    return cv2.subtract(cv2.multiply(levels, grain.weight, dtype=cv2.CV_32F), grain.bias)
 
 
 def add_ground_grain(rgb: np.ndarray, ego: EgoState, camera: CameraConfig) -> None:
     """Add the world-anchored grain to the ground band of `rgb` (H, W, 3) uint8, in place."""
-    grain = ground_grain(camera)
-    if grain is None:
+    offset = grain_offset_dn(ego, camera)
+    if offset is None:
         return
-    c, s = np.cos(ego.yaw_global_rad), np.sin(ego.yaw_global_rad)
-    # The tile is periodic: only the ego position modulo one period matters (keeps remap's coordinates small).
-    period_m = TILE_TEXELS * TEXEL_M
-    px, py = (float(v) % period_m / TEXEL_M for v in ego.position_global_m[:2])
-    gx, gy = grain.ground_x_ego_texels, grain.ground_y_ego_texels
-    map_x = cv2.addWeighted(gx, c, gy, -s, px)
-    map_y = cv2.addWeighted(gx, s, gy, c, py)
-    values = cv2.remap(grain.tile, map_x, map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_WRAP)
-    offset = cv2.multiply(values, grain.weight)
-    band = rgb[grain.row0:]  # a view: saturating uint8 adds write into rgb
-    brighter = cv2.cvtColor(cv2.convertScaleAbs(cv2.max(offset, 0.0)), cv2.COLOR_GRAY2RGB)
-    darker = cv2.cvtColor(cv2.convertScaleAbs(cv2.min(offset, 0.0)), cv2.COLOR_GRAY2RGB)
-    cv2.add(band, brighter, dst=band)
-    cv2.subtract(band, darker, dst=band)
+    band = rgb[ground_grain(camera).row0:]  # a view: the saturating add writes into rgb
+    cv2.add(band, cv2.cvtColor(offset, cv2.COLOR_GRAY2RGB), dst=band, dtype=cv2.CV_8U)

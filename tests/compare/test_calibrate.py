@@ -9,7 +9,7 @@ import yaml
 from simradar.cli import main as simradar_main
 from star_vlm.cli import main as star_main
 
-from conftest import generate_tiny  # noqa: E402
+from compare_data import generate_tiny  # noqa: E402
 
 PLANTED_NOISE_MPS = 0.3
 

@@ -8,11 +8,10 @@ import numpy as np
 import pytest
 
 from star_vlm.cli import main
-from star_vlm.compare.catalogue import STATISTICS
+from star_vlm.compare.catalogue import BY_NAME, STATISTICS
 from star_vlm.compare.distances import compare_statistic, numeric_distance
-from star_vlm.compare.catalogue import BY_NAME
 
-from conftest import SIGMA_REAL_MPS, SIGMA_SIM_MPS  # noqa: E402
+from compare_data import SIGMA_REAL_MPS, SIGMA_SIM_MPS  # noqa: E402
 
 
 @pytest.fixture(scope="module")
