@@ -1,11 +1,14 @@
 """Keyframes per second of the STAR-Bench pipeline against the devkit's own `map_pointcloud_to_image` loop.
 
-Measured in one run on the same export:
-  devkit    nusc.explorer.map_pointcloud_to_image(radar, camera) per keyframe (pcd read + projection only)
-  pipeline  load_keyframe (tables, pcd, poses, boxes) + projection + occlusion filter + radar/anno/ego labels
-  compute   the same without load_keyframe (records loaded beforehand)
-  qa        QA records + images (focal resize, markers, JPEG) written to a temporary directory
-Ratios are pipeline / devkit and compute / devkit (goal >= 20x). With no --dataroot the script generates a small
+Measured in one run on the same export (repeats interleaved, best of each):
+  devkit          nusc.explorer.map_pointcloud_to_image(radar, camera) per keyframe (pcd read + projection only)
+  pipeline        batched: annotation_index + load_batch (tables, pcds, poses, boxes, velocities) + one projection,
+                  one occlusion k-d tree and one label pass over all keyframes (radar, anno, ego)
+  compute         the batched steps without loading (batch loaded beforehand)
+  per_keyframe    the reference path: load_keyframe + radar_queries + anno_queries + ego_label, keyframe by keyframe
+  per_keyframe_compute   the same without load_keyframe
+  qa              QA records + images (focal resize, markers, JPEG) written to a temporary directory
+Ratios are devkit time / each time (goal >= 20x for pipeline). With no --dataroot the script generates a small
 dataset by running `simradar generate` as a program.
 
     python benchmarks/bench_pipeline.py [--dataroot DIR --version v1.0-sim] [--repeats 3] [--out result.json]
@@ -24,21 +27,25 @@ from collections import Counter
 from pathlib import Path
 
 from star_vlm.config import DEFAULT_CONFIG, load_bench_config
+from star_vlm.data.batch_loader import annotation_index, load_batch
 from star_vlm.data.loader import ordered_samples, load_keyframe
 from star_vlm.data.tables import open_nuscenes
-from star_vlm.pipeline import anno_queries, ego_label, radar_queries
+from star_vlm.pipeline import (anno_queries, anno_queries_batch, ego_label, ego_labels_batch, radar_queries,
+                               radar_queries_batch)
 from star_vlm.qa.images import ImageStore
 from star_vlm.qa.records import JsonlWriter, KeyframeQA
 
 
-def best_of(repeats: int, fn) -> float:
-    """Smallest wall time of `repeats` calls, seconds."""
-    times = []
+def best_of(repeats: int, fns: dict) -> dict[str, float]:
+    """Smallest wall time of `repeats` calls of each function, seconds; the calls interleaved round-robin so that
+    a noisy machine slows all of them alike."""
+    times: dict[str, list[float]] = {name: [] for name in fns}
     for _ in range(repeats):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return min(times)
+        for name, fn in fns.items():
+            start = time.perf_counter()
+            fn()
+            times[name].append(time.perf_counter() - start)
+    return {name: min(t) for name, t in times.items()}
 
 
 def generate(out: Path, scenes: int, seconds: float) -> None:
@@ -54,7 +61,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--config", type=Path, default=DEFAULT_CONFIG)
     parser.add_argument("--scenes", type=int, default=1)
     parser.add_argument("--seconds", type=float, default=10.0)
-    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--out", type=Path, help="also write the result as JSON here")
     args = parser.parse_args(argv)
     cfg = load_bench_config(args.config, ["frames.at_scene_start=repeat"])
@@ -75,16 +82,28 @@ def main(argv: list[str] | None = None) -> int:
                 for radar, cam in tokens:
                     nusc.explorer.map_pointcloud_to_image(radar, cam)
 
-        def pipeline():
+        def per_keyframe():
             for scene, sample in pairs:
                 rec = load_keyframe(nusc, scene, sample, cfg)
                 radar_queries(rec, cfg), anno_queries(rec, cfg), ego_label(rec)
 
         records = [load_keyframe(nusc, sc, s, cfg) for sc, s in pairs]
 
-        def compute():
+        def per_keyframe_compute():
             for rec in records:
                 radar_queries(rec, cfg), anno_queries(rec, cfg), ego_label(rec)
+
+        def compute_batch(batch):
+            return radar_queries_batch(batch, cfg), anno_queries_batch(batch, cfg), ego_labels_batch(batch)
+
+        def pipeline():
+            batch, skipped = load_batch(nusc, pairs, cfg, annotation_index(nusc))
+            compute_batch(batch)
+            if skipped or len(batch) != n:
+                raise SystemExit(f"load_batch skipped {len(skipped)} samples: {skipped[:1]}")
+
+        index = annotation_index(nusc)
+        batch, _ = load_batch(nusc, pairs, cfg, index)
 
         def qa():
             with tempfile.TemporaryDirectory() as out:
@@ -95,16 +114,24 @@ def main(argv: list[str] | None = None) -> int:
                                  + q.ego(ego_label(rec)))
                 writer.commit()
 
-        t = {name: best_of(args.repeats if name != "qa" else 1, fn)
-             for name, fn in (("devkit", devkit), ("pipeline", pipeline), ("compute", compute), ("qa", qa))}
+        t = best_of(args.repeats, {
+            "devkit": devkit, "pipeline": pipeline, "compute": lambda: compute_batch(batch),
+            "per_keyframe": per_keyframe, "per_keyframe_compute": per_keyframe_compute,
+            "stage_annotation_index": lambda: annotation_index(nusc),
+            "stage_load_batch": lambda: load_batch(nusc, pairs, cfg, index),
+            "stage_radar_queries_batch": lambda: radar_queries_batch(batch, cfg),
+            "stage_anno_queries_batch": lambda: anno_queries_batch(batch, cfg),
+        })
+        t.update(best_of(1, {"qa": qa}))
         points = sum(len(sw.points) for rec in records for sw in rec.sweeps)
+    stages = {k: v for k, v in t.items() if k.startswith("stage_")}
+    t = {k: v for k, v in t.items() if not k.startswith("stage_")}
     result = {
         "keyframes": n,
         "radar_points_read": points,
         "keyframes_per_s": {k: n / v for k, v in t.items()},
-        "ratio_pipeline_vs_devkit": t["devkit"] / t["pipeline"],
-        "ratio_compute_vs_devkit": t["devkit"] / t["compute"],
-        "ratio_qa_vs_devkit": t["devkit"] / t["qa"],
+        "ratio_vs_devkit": {k: t["devkit"] / v for k, v in t.items() if k != "devkit"},
+        "stage_ms": {k.removeprefix("stage_"): 1e3 * v for k, v in stages.items()},
         "goal_ratio": 20.0,
         "config": cfg.model_dump(mode="json"),
     }

@@ -76,7 +76,8 @@ def occlusion_keep_mask_batch(uv_px: np.ndarray, depth_m: np.ndarray, group: np.
         return np.ones(n, dtype=bool)
     span = np.ptp(uv_px[:, 0]) + 2.0 * radius_px + 1.0
     shifted = np.column_stack([uv_px[:, 0] + group * span, uv_px[:, 1]])  # keyframes side by side along u
-    pairs = cKDTree(shifted).query_pairs(radius_px * (1 + 1e-9) + 1e-9, output_type="ndarray")  # candidates
+    tree = cKDTree(shifted, balanced_tree=False, compact_nodes=False)  # quicker to build; same pairs
+    pairs = tree.query_pairs(radius_px * (1 + 1e-9) + 1e-9, output_type="ndarray")  # candidates
     diff = uv_px[pairs[:, 0]] - uv_px[pairs[:, 1]]
     dist = np.sqrt(diff[:, 0] * diff[:, 0] + diff[:, 1] * diff[:, 1])  # exact, from the unshifted pixels
     pairs, dist = pairs[dist <= radius_px], dist[dist <= radius_px]

@@ -14,6 +14,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pydantic
 
 from star_vlm.config import load_bench_config
@@ -44,6 +45,9 @@ class TrainStep(StrictModel):
 
 class EvalStep(StrictModel):
     batch_size: int = pydantic.Field(16, gt=0)
+    # Held-out records scored per (source, task), drawn with `seed` (0 = all): keeps CPU generation in budget.
+    max_records_per_group: int = pydantic.Field(300, ge=0)
+    seed: int = 0
     flow_camera_height_m: float = pydantic.Field(1.51, gt=0)
 
 
@@ -89,6 +93,29 @@ def simulate(cfg: SimStep, data_dir: Path) -> None:
         raise StarVLMError(f"simradar generate failed (exit {done.returncode}): {done.stderr.strip()[-2000:]}")
 
 
+def eval_subset(bench: Path, cfg: EvalStep) -> Path:
+    """Write bench/qa_eval_subset.jsonl: the held-out records, at most `max_records_per_group` per (source, task),
+    drawn with a seeded generator; the lines are copied unchanged (image paths stay valid)."""
+    groups: dict[tuple[str, str], list[str]] = {}
+    for name in QA_NAMES:
+        for line in (bench / name).read_text(encoding="utf-8").splitlines():
+            record = json.loads(line)
+            if record["split"] == "eval":
+                groups.setdefault((record["source"], record["task"]), []).append(line)
+    rng = np.random.default_rng(cfg.seed)
+    keep: list[str] = []
+    for key in sorted(groups):
+        lines = groups[key]
+        if 0 < cfg.max_records_per_group < len(lines):
+            lines = [lines[i] for i in sorted(rng.choice(len(lines), cfg.max_records_per_group, replace=False))]
+        keep += lines
+    if not keep:
+        raise StarVLMError(f"{bench}: no held-out (split 'eval') QA records")
+    path = bench / "qa_eval_subset.jsonl"
+    path.write_text("".join(line + "\n" for line in keep), encoding="utf-8")
+    return path
+
+
 def run_main_job(out: str | Path, cfg: RunConfig = RunConfig()) -> Path:
     """Run every step into OUT and return the path of OUT/report.md."""
     from star_vlm.audit.run import run_audit
@@ -115,7 +142,9 @@ def run_main_job(out: str | Path, cfg: RunConfig = RunConfig()) -> Path:
     records = read_qa_files(qa_files)
     truth = truth_for_qa_records(data, version, [dataclasses.asdict(r) for r in records])
     (out / "truth.json").write_text(json.dumps(truth, sort_keys=True) + "\n")
-    train_records, eval_records = select_split(records, "train", "all"), select_split(records, "eval", "all")
+    train_records = select_split(records, "train", "all")
+    eval_file = eval_subset(bench, cfg.eval)
+    eval_records = read_qa_files([eval_file])
 
     train_cfg = load_train_config(
         _resolve(cfg.train.config),
@@ -123,7 +152,7 @@ def run_main_job(out: str | Path, cfg: RunConfig = RunConfig()) -> Path:
          *cfg.train.overrides])
     model_dir = _step("train", timings, train, train_cfg)
 
-    metrics = {"tiny_vlm": _step("eval tiny_vlm", timings, evaluate, model_dir, qa_files, out / "eval" / "tiny_vlm",
+    metrics = {"tiny_vlm": _step("eval tiny_vlm", timings, evaluate, model_dir, [eval_file], out / "eval" / "tiny_vlm",
                                  split="eval", truth=truth, batch_size=cfg.eval.batch_size)}
     baselines = {
         "prior": lambda: prior_predictions(train_records, eval_records),

@@ -98,7 +98,7 @@ def box_corners_m(center_m: np.ndarray, size_wlh_m: np.ndarray, rotation: np.nda
                       [-1, 1, 1], [-1, -1, 1], [-1, -1, -1], [-1, 1, -1]], dtype=float)  # (8, 3)
     half_lwh = 0.5 * size_wlh_m[:, [1, 0, 2]]  # (M, 3)
     local = signs[None, :, :] * half_lwh[:, None, :]  # (M, 8, 3)
-    return np.einsum("mij,mkj->mki", rotation, local) + center_m[:, None, :]
+    return local @ rotation.transpose(0, 2, 1) + center_m[:, None, :]
 
 
 def project_boxes(corners_global_m: np.ndarray, camera: CameraFrame, near_m: float = 0.1) -> tuple[np.ndarray, np.ndarray]:

@@ -105,7 +105,8 @@ def write_report(out: Path, records: Sequence[QARecord], metrics: Mapping[str, M
 
 Simulated with `{cfg.sim.config}` ({cfg.sim.scenes} scenes x {cfg.sim.scene_seconds:g} s, seed {cfg.sim.seed});
 STAR-Bench from `{cfg.bench.config}`; tiny Qwen3-VL from `{cfg.train.config}`. Evaluation on the held-out
-scenes: {counts['records']} QA records ({', '.join(f'{k} {v}' for k, v in counts['by_task'].items())}).
+scenes: {counts['records']} QA records ({', '.join(f'{k} {v}' for k, v in counts['by_task'].items())}), at most
+{cfg.eval.max_records_per_group} per source and task, drawn with seed {cfg.eval.seed} (`bench/qa_eval_subset.jsonl`).
 
 ## Results (held-out sim scenes)
 

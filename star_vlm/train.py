@@ -54,13 +54,25 @@ def task_pools(cfg: TrainConfig) -> dict[str, list[QARecord]]:
 
 
 def sample_sequence(pools: dict[str, list[QARecord]], cfg: TrainConfig, n: int) -> list[QARecord]:
-    """`n` records: a task drawn by the mixture shares, then a record uniformly from that task (seeded)."""
+    """`n` records: a task drawn by the mixture shares, then a record uniformly from that task (seeded).
+
+    With `data.balance_motion`, a motion record is drawn from 'moving' or 'static' with equal probability first,
+    so a majority class (static scenery dominates radar returns) cannot be learnt as a constant answer.
+    """
     tasks = list(pools)
     shares = np.array([getattr(cfg.data.mixture, t) for t in tasks], dtype=float)
     cdf = np.cumsum(shares / shares.sum())
     u = np.random.default_rng(cfg.seed).random((n, 2))  # row i does not depend on n: longer runs extend shorter ones
     drawn = np.minimum(np.searchsorted(cdf, u[:, 0], side="right"), len(tasks) - 1)
-    return [pools[tasks[t]][int(v * len(pools[tasks[t]]))] for t, v in zip(drawn, u[:, 1])]
+    classes = {label: [r for r in pools.get("motion", []) if r.label == label] for label in ("moving", "static")}
+    balance = cfg.data.balance_motion and all(classes.values())
+    out = []
+    for t, v in zip(drawn, u[:, 1]):
+        pool = pools[tasks[t]]
+        if balance and tasks[t] == "motion":
+            pool, v = (classes["moving"], 2 * v) if v < 0.5 else (classes["static"], 2 * v - 1)
+        out.append(pool[min(int(v * len(pool)), len(pool) - 1)])
+    return out
 
 
 def lr_factor(step: int, cfg: TrainConfig) -> float:

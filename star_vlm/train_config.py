@@ -34,6 +34,7 @@ class DataSettings(StrictModel):
     split: str = "train"
     sources: tuple[Literal["radar", "anno", "ego"], ...] = ("radar",)
     mixture: TaskMixture = TaskMixture()
+    balance_motion: bool = False  # draw motion records class-balanced (moving / static equally often)
     max_frames: int = pydantic.Field(2, ge=1)  # last K frames of each record (keyframe last)
     min_pixels: int = pydantic.Field(32 * 32, ge=1)  # per frame, after resizing
     max_pixels: int = pydantic.Field(128 * 128, ge=1)

@@ -19,4 +19,6 @@ train:
   overrides: []
 eval:
   batch_size: 16
+  max_records_per_group: 300   # held-out records per (source, task) scored by every method (0 = all)
+  seed: 0
   flow_camera_height_m: 1.51

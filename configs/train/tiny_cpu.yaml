@@ -27,6 +27,7 @@ data:
   split: train
   sources: [radar, ego]
   mixture: {motion: 0.4, radial_velocity: 0.4, ego_velocity: 0.2}
+  balance_motion: true   # radar motion labels are ~80% static: without balancing the model answers 'static' always
   max_frames: 2          # last two frames (the keyframe with the arrow last)
   min_pixels: 4096
   max_pixels: 28672      # ~224x128 per frame: 14x8 patches of 16 px, 28 visual tokens after the 2x2 merge

@@ -8,6 +8,7 @@ per scenery `Boxes` object: a scene's snapshots share it by reference.
 """
 from __future__ import annotations
 
+import dataclasses
 import functools
 import weakref
 from dataclasses import dataclass
@@ -87,6 +88,7 @@ class BoxFaceGeometry:
     normals_global: np.ndarray  # (N, 6, 3) outward unit normals, FRONT .. BOTTOM
     face_center_global_m: np.ndarray  # (N, 6, 3)
     body_class: np.ndarray  # (N,) CAR .. SCENERY
+    open_face: np.ndarray  # (N, 6) bool: False for faces glued to a face of another box (never visible)
 
     @staticmethod
     def concatenate(parts: "list[BoxFaceGeometry]") -> "BoxFaceGeometry":
@@ -109,7 +111,29 @@ def box_face_geometry(boxes: Boxes) -> BoxFaceGeometry:
     half = np.asarray(boxes.size_wlh_m, dtype=float)[:, [1, 1, 0, 0, 2, 2]] * 0.5  # (N, 6) centre -> face distance
     centres = np.asarray(boxes.center_global_m, dtype=float)[:, None, :] + normals * half[..., None]
     classes = np.array([body_class(c) for c in boxes.category], dtype=int)
-    return BoxFaceGeometry(boxes.corners_global_m.reshape(-1, 8, 3), normals, centres, classes)
+    return BoxFaceGeometry(boxes.corners_global_m.reshape(-1, 8, 3), normals, centres, classes,
+                           np.ones((len(boxes), 6), bool))
+
+
+def glued_faces(boxes: Boxes, geometry: BoxFaceGeometry, tol_m: float = 1e-6) -> np.ndarray:
+    """(N, 6) bool: vertical faces that coincide with a vertical face of another box, outward normals opposite
+    (the joint faces of consecutive guardrail segments). Such a face lies inside the union of the two solids,
+    so no ray reaches it before another face of one of them: dropping it leaves the z-buffer unchanged."""
+    n = len(boxes)
+    size = np.asarray(boxes.size_wlh_m, dtype=float)
+    extent = np.stack([size[:, 0], size[:, 0], size[:, 1], size[:, 1]], axis=1)  # (N, 4) horizontal side of faces
+    rows = np.concatenate([geometry.face_center_global_m[:, :4], extent[..., None], np.repeat(size[:, None, 2:], 4, 1)],
+                          axis=-1).reshape(-1, 5)  # centre, horizontal side, height per vertical face
+    _, group, count = np.unique(np.round(rows / tol_m).astype(np.int64), axis=0, return_inverse=True,
+                                return_counts=True)
+    glued = np.zeros(4 * n, bool)
+    pair = np.flatnonzero(count[group.ravel()] == 2)
+    if len(pair):
+        order = pair[np.argsort(group.ravel()[pair], kind="stable")].reshape(-1, 2)  # the two faces of each spot
+        normals = geometry.normals_global[:, :4].reshape(-1, 3)
+        opposite = np.einsum("pk,pk->p", normals[order[:, 0]], normals[order[:, 1]]) < -1.0 + 1e-9
+        glued[order[opposite].ravel()] = True
+    return np.concatenate([glued.reshape(n, 4), np.zeros((n, 2), bool)], axis=1)
 
 
 # Geometry of static Boxes (a scene's scenery), computed once per object while it is alive.
@@ -117,14 +141,16 @@ _STATIC: dict[int, tuple[weakref.ref, BoxFaceGeometry]] = {}
 
 
 def cached_box_face_geometry(boxes: Boxes) -> BoxFaceGeometry:
-    """`box_face_geometry(boxes)` for boxes that never change (static scenery), cached while `boxes` is alive."""
+    """`box_face_geometry(boxes)` for boxes that never change (static scenery), their glued faces closed, cached
+    while `boxes` is alive."""
     key = id(boxes)
     hit = _STATIC.get(key)
     if hit is not None and hit[0]() is boxes:
         return hit[1]
     geometry = box_face_geometry(boxes)
-    for array in (geometry.corners_global_m, geometry.normals_global, geometry.face_center_global_m, geometry.body_class):
-        array.flags.writeable = False
+    geometry = dataclasses.replace(geometry, open_face=~glued_faces(boxes, geometry))
+    for f in BoxFaceGeometry.__dataclass_fields__:
+        getattr(geometry, f).flags.writeable = False
     _STATIC[key] = (weakref.ref(boxes, lambda _ref, key=key: _STATIC.pop(key, None)), geometry)
     return geometry
 
@@ -177,6 +203,7 @@ def visible_faces(
     normals = geometry.normals_global[inside]
     camera_global = -rot.T @ shift
     facing = np.einsum("nfk,nfk->nf", normals, geometry.face_center_global_m[inside] - camera_global) < -1e-9
+    facing &= geometry.open_face[inside]
     local, face_type = np.nonzero(facing)
     box_index = inside[local]
 

@@ -21,7 +21,7 @@ SHIFT_BITS = 2  # sub-pixel bits of the polygon vertices handed to OpenCV
 _SCALE = float(1 << SHIFT_BITS)
 MAX_VERTICES = 6  # a quad clipped by one plane has at most 5; polygons are padded by repeating their last vertex
 MIN_AREA_PX2 = 0.25  # faces that project smaller than this cover no pixel centre reliably and are skipped
-SMALL_RECT_PX2 = 1600  # faces whose rectangle is at most this are rasterised together in one vectorised pass
+SMALL_RECT_PX2 = 400  # faces whose rectangle is at most this are rasterised together in one vectorised pass
 
 
 @dataclass(frozen=True)
@@ -191,22 +191,26 @@ def _row_spans(quads_uv: np.ndarray, rect_px: np.ndarray):
     """Pixel centres inside convex quads (S, 4, 2), row by row within their rectangles (S, 4).
 
     Returns per non-empty span: (K,) quad index, (K,) row y, (K,) first column, (K,) pixel count. A pixel centre
-    (x, y) is inside when A x + B y + C >= 0 for every edge: per row, a lower bound on x from the edges with A > 0,
-    an upper bound from those with A < 0, and no pixel if an edge with A = 0 excludes the row."""
+    (x, y) is inside when A x + B y + C >= 0 for every edge: an edge with A = 0 bounds the rows (y >= or <= -C / B),
+    the others bound x in each row, from below (A > 0) or above (A < 0), at x = -(B y + C) / A."""
     edges = _edge_functions(quads_uv)  # (S, 4, 3)
-    height = rect_px[:, 3] - rect_px[:, 1]
-    quad = np.repeat(np.arange(len(rect_px)), height)
-    y = np.arange(len(quad)) - np.repeat(np.cumsum(height) - height, height) + rect_px[quad, 1]
-    e = edges[quad]  # (K, 4, 3)
-    a = e[..., 0]
-    value = e[..., 1] * y[:, None] + e[..., 2]  # (K, 4): the edge function at x = 0
+    a, b, c = edges[..., 0], edges[..., 1], edges[..., 2]
+    level = a == 0
     with np.errstate(divide="ignore", invalid="ignore"):
-        bound = -value / a
-    lower = np.ceil(np.max(np.where(a > 0, bound, -np.inf), axis=1))
-    upper = np.floor(np.min(np.where(a < 0, bound, np.inf), axis=1))
-    first = np.maximum(lower, rect_px[quad, 0])
-    last = np.minimum(upper, rect_px[quad, 2] - 1)
-    ok = np.all((a != 0) | (value >= 0), axis=1) & (last >= first)
+        slope, intercept, row_bound = -b / a, -c / a, -c / b
+    low_slope, low_intercept = np.where(a > 0, slope, 0.0), np.where(a > 0, intercept, -np.inf)
+    high_slope, high_intercept = np.where(a < 0, slope, 0.0), np.where(a < 0, intercept, np.inf)
+    first_row = np.maximum(np.ceil(np.max(np.where(level & (b > 0), row_bound, -np.inf), axis=1)), rect_px[:, 1])
+    end_row = np.minimum(np.floor(np.min(np.where(level & (b < 0), row_bound, np.inf), axis=1)) + 1, rect_px[:, 3])
+    height = np.maximum(end_row - first_row, 0).astype(int)
+    quad = np.repeat(np.arange(len(rect_px)), height)
+    y = (np.arange(len(quad)) - np.repeat(np.cumsum(height) - height, height) + first_row[quad]).astype(int)
+    first, last = rect_px[quad, 0].astype(float), rect_px[quad, 2] - 1.0
+    for k in range(4):  # column by column: numpy reduces short rows slowly
+        first = np.maximum(first, y * np.take(low_slope[:, k], quad) + np.take(low_intercept[:, k], quad))
+        last = np.minimum(last, y * np.take(high_slope[:, k], quad) + np.take(high_intercept[:, k], quad))
+    first, last = np.ceil(first), np.floor(last)
+    ok = last >= first
     first = first[ok].astype(int)
     return quad[ok], y[ok], first, last[ok].astype(int) - first + 1
 
@@ -244,7 +248,7 @@ def _fill_small(polygons, idx, detail_row, colour_rgb, instance_value, inverse_d
         for j in np.flatnonzero(codes.any(axis=0)):  # details in drawing order: later ones win
             on = np.flatnonzero(codes[:, j] > 0)
             if len(on):
-                edges = _edge_functions(polygons.details_uv[rows[detailed[on]], j, :4])
+                edges = _edge_functions(polygons.details_uv[:, j, :4])[rows[detailed[on]]]
                 hit = on[_inside(px[on], py[on], edges)]
                 code[detailed[hit]] = codes[hit, j]
     depth_buffer[flat] = inv

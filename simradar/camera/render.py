@@ -16,7 +16,7 @@ import numpy as np
 
 from simradar.camera.background import camera_constants
 from simradar.camera.config import CameraConfig
-from simradar.camera.faces import visible_faces
+from simradar.camera.faces import BoxFaceGeometry, box_face_geometry, cached_box_face_geometry, visible_faces
 from simradar.camera.ground import marking_mask, road_mask
 from simradar.camera.texture import add_ground_grain
 from simradar.camera.pinhole import camera_from_global
@@ -78,9 +78,11 @@ def render_frame(
     # 2. Boxes through the z-buffer (inverse depth: nearer is larger; the ground's is the start).
     inverse_depth = const.ground_inverse_depth.copy()
     instance = np.zeros(size[::-1], np.uint16)
-    faces = visible_faces(boxes, to_camera, k, size, render.near_plane_m)
+    geometry = BoxFaceGeometry.concatenate(
+        [box_face_geometry(snapshot.vehicles), cached_box_face_geometry(snapshot.scenery)])  # scenery: once a scene
+    faces = visible_faces(boxes, to_camera, k, size, render.near_plane_m, geometry)
     polygons = face_polygons(faces, k, size, render.near_plane_m)
-    colours = face_colours(faces, boxes.color_rgb, light, render)[polygons.face]
+    colours = face_colours(faces, boxes.color_rgb, light, render, polygons.face)
     values = instances[faces.box_index[polygons.face]]
     rasterise(polygons, colours, values, inverse_depth, rgb, instance, const.u_px, const.v_px)
 

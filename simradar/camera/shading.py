@@ -73,17 +73,22 @@ def draw_light(render: RenderConfig, is_vehicle: np.ndarray, rng: np.random.Gene
     return FrameLight(sun, exposure, paint_gain)
 
 
-def face_colours(faces: VisibleFaces, paint_rgb: np.ndarray, light: FrameLight, render: RenderConfig) -> np.ndarray:
+def face_colours(
+    faces: VisibleFaces, paint_rgb: np.ndarray, light: FrameLight, render: RenderConfig, index: np.ndarray | None = None
+) -> np.ndarray:
     """(F, N_CODES, 3) uint8 RGB of each colour code on each face: shaded, then faded into the haze by distance.
 
-    `paint_rgb` (N, 3) is the base colour of the boxes the faces index.
+    `paint_rgb` (N, 3) is the base colour of the boxes the faces index; `index` picks the faces to colour (all
+    when None), and the result has one row per picked face.
     """
-    lit = lambert(faces.normal_global, light.sun_global, render.ambient)[:, None]  # (F, 1)
-    out = np.zeros((len(faces), N_CODES, 3))
-    out[:, BODY] = np.asarray(paint_rgb, dtype=float)[faces.box_index] * light.paint_gain[faces.box_index] * lit
+    index = np.arange(len(faces)) if index is None else np.asarray(index, dtype=int)
+    box = faces.box_index[index]
+    lit = lambert(faces.normal_global[index], light.sun_global, render.ambient)[:, None]  # (F, 1)
+    out = np.zeros((len(index), N_CODES, 3))
+    out[:, BODY] = np.asarray(paint_rgb, dtype=float)[box] * light.paint_gain[box] * lit
     for code, albedo in DETAIL_ALBEDO.items():
         out[:, code] = np.asarray(albedo) * lit
     for code, colour in LIGHT_COLOUR.items():
         out[:, code] = colour
-    f = haze_fraction(faces.center_depth_m, render)[:, None, None]
+    f = haze_fraction(faces.center_depth_m[index], render)[:, None, None]
     return np.clip(np.round((1 - f) * out + f * SKY_HORIZON), 0, 255).astype(np.uint8)

@@ -20,8 +20,8 @@ from simradar.camera.config import CameraConfig
 from simradar.camera.pinhole import pixels_to_rays
 from simradar.world import EgoState
 
-TILE_TEXELS = 512
-TEXEL_M = 0.06  # one tile texel on the ground, m (the tile repeats every 30.72 m)
+TILE_TEXELS = 2048
+TEXEL_M = 0.05  # the finest grain on the ground, m; the tile repeats every 102.4 m
 TILE_SEED = 1701  # fixed: the road's grain is part of the world model
 TILE_LEVELS = 127.0  # the repeated tile is stored as uint8 128 + TILE_LEVELS * value / max|value|
 TILE_ZERO = 128
@@ -39,10 +39,18 @@ class GroundGrain:
 
 
 def _tile() -> np.ndarray:
+    """A seamless (TILE_TEXELS, TILE_TEXELS) zero-mean, unit-std tile: white noise at five octaves (texel x 1, 2,
+    4, 8, 16) of equal amplitude, like asphalt grain plus patches, so there is texture at every viewing distance."""
     rng = np.random.default_rng(TILE_SEED)
-    pad = 8  # blur a wrapped copy so the tile stays seamless
-    noise = np.pad(rng.normal(0.0, 1.0, (TILE_TEXELS, TILE_TEXELS)).astype(np.float32), pad, mode="wrap")
-    tile = cv2.GaussianBlur(noise, (0, 0), 1.2)[pad:-pad, pad:-pad]
+    tile = np.zeros((TILE_TEXELS, TILE_TEXELS), np.float32)
+    for octave in range(5):
+        factor = 2**octave
+        cells = TILE_TEXELS // factor
+        pad = 2  # wrapped cells around the coarse grid keep the upsampled tile seamless
+        coarse = np.pad(rng.normal(0.0, 1.0, (cells, cells)).astype(np.float32), pad, mode="wrap")
+        fine = cv2.resize(coarse, None, fx=factor, fy=factor, interpolation=cv2.INTER_CUBIC)
+        offset = pad * factor
+        tile += fine[offset : offset + TILE_TEXELS, offset : offset + TILE_TEXELS]
     return ((tile - tile.mean()) / tile.std()).astype(np.float32)
 
 

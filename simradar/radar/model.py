@@ -12,10 +12,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from simradar.geometry import rigid_point_velocity
+from simradar.geometry import RigidTransform, rigid_point_velocity
 from simradar.radar import artefacts, detection, doppler, fields, scatterers, visibility
 from simradar.radar.config import RadarConfig
-from simradar.world import KIND_CLUTTER, KIND_GHOST, KIND_SCENERY, KIND_UNDERBODY, KIND_VEHICLE, WorldSnapshot
+from simradar.world import KIND_CLUTTER, KIND_GHOST, KIND_SCENERY, KIND_UNDERBODY, KIND_VEHICLE, Boxes, WorldSnapshot
 
 MOVING_SPEED_MPS = 0.2  # a body faster than this in the world is `moving`
 
@@ -68,8 +68,24 @@ class _Points:
         return _Points(*(np.concatenate([getattr(p, f) for p in parts]) for f in _Points.__dataclass_fields__))
 
 
-def _surface_points(snapshot: WorldSnapshot, radar: RadarConfig, sensor_global: np.ndarray, rng) -> _Points:
-    """Scatterers of vehicles then scenery, with true point and body velocities."""
+def _within_zones(boxes: Boxes, global_to_radar: RigidTransform, radar: RadarConfig) -> np.ndarray:
+    """(N,) bool: the box's footprint circle meets a field-of-view zone. Every scatterer of a box lies in its
+    footprint, so boxes outside this test cannot give a point inside the field of view (a conservative cull)."""
+    centre = global_to_radar.apply(boxes.center_global_m)
+    range_m, azimuth = np.hypot(centre[:, 0], centre[:, 1]), np.abs(np.arctan2(centre[:, 1], centre[:, 0]))
+    radius_m = 0.5 * np.hypot(boxes.size_wlh_m[:, 0], boxes.size_wlh_m[:, 1])
+    spread = np.arcsin(np.clip(radius_m / np.maximum(range_m, 1e-9), 0.0, 1.0))  # half-angle the circle subtends
+    touches = range_m <= radius_m  # the sensor is inside the circle
+    for zone in radar.fov_zones:
+        touches |= (range_m - radius_m <= zone.max_range_m) & (azimuth - spread <= np.radians(zone.half_angle_deg))
+    return touches
+
+
+def _surface_points(
+    snapshot: WorldSnapshot, radar: RadarConfig, sensor_global: np.ndarray, global_to_radar: RigidTransform, rng
+) -> _Points:
+    """Scatterers of vehicles then scenery (only boxes that can reach the field of view), with true point and
+    body velocities."""
     boxes = snapshot.all_boxes
     n_veh = len(snapshot.vehicles)
     cell = np.radians(radar.azimuth_cell_deg)
@@ -80,9 +96,10 @@ def _surface_points(snapshot: WorldSnapshot, radar: RadarConfig, sensor_global: 
     )
     veh = scatterers.box_scatterers(snapshot.vehicles, point_spacing_m=radar.vehicle_point_spacing_m,
                                     max_points_per_box=radar.max_points_per_vehicle, **common)
-    sce = scatterers.box_scatterers(snapshot.scenery, point_spacing_m=radar.scenery_point_spacing_m,
+    reach = np.flatnonzero(_within_zones(snapshot.scenery, global_to_radar, radar))
+    sce = scatterers.box_scatterers(snapshot.scenery.take(reach), point_spacing_m=radar.scenery_point_spacing_m,
                                     max_points_per_box=radar.max_points_per_scenery, **common)
-    body = np.r_[veh.box_index, sce.box_index + n_veh].astype(int)
+    body = np.r_[veh.box_index, reach[sce.box_index] + n_veh].astype(int)
     pos = np.concatenate([veh.position_global_m, sce.position_global_m])
     kind = np.r_[np.full(len(veh), KIND_VEHICLE), np.full(len(sce), KIND_SCENERY)].astype(np.uint8)
     vel_c, w = boxes.velocity_global_mps[body], boxes.yaw_rate_radps[body]
@@ -128,7 +145,7 @@ def simulate_sweep(snapshot: WorldSnapshot, radar: RadarConfig, rng: np.random.G
     n_veh = len(snapshot.vehicles)
 
     # 2-3. scatterers inside the field of view.
-    pts = _surface_points(snapshot, radar, s_pos, rng)
+    pts = _surface_points(snapshot, radar, s_pos, global_to_radar, rng)
     r, az = detection.range_azimuth(global_to_radar.apply(pts.position_global_m))
     pts = pts.take(np.isfinite(detection.beam_gain_db(r, az, radar)))
 

@@ -44,8 +44,12 @@ class FlowEstimate:
 
 
 def dense_flow_px(previous_gray: np.ndarray, current_gray: np.ndarray) -> np.ndarray:
-    """(H, W, 2) displacement (px) of each CURRENT-frame pixel since the previous frame (Farneback, OpenCV)."""
-    backward = cv2.calcOpticalFlowFarneback(current_gray, previous_gray, None, 0.5, 4, 15, 5, 7, 1.5, 0)
+    """(H, W, 2) displacement (px) of each CURRENT-frame pixel since the previous frame.
+
+    OpenCV's DIS optical flow (medium preset): unlike Farneback it keeps tracking low-contrast road texture under
+    the tens-of-pixels displacements of a car at highway speed.
+    """
+    backward = cv2.DISOpticalFlow_create(cv2.DISOPTICAL_FLOW_PRESET_MEDIUM).calc(current_gray, previous_gray, None)
     return -backward
 
 
@@ -59,12 +63,15 @@ def ground_displacement_px(u_px: np.ndarray, v_px: np.ndarray, forward_m: float,
     return np.stack([du * ratio, dv * ratio], axis=-1)
 
 
-def estimate_ego_forward_m(flow_px: np.ndarray, geometry: FlowGeometry, min_rows_below_horizon: int = 20) -> float:
-    """Forward travel (m) between the two frames from the vertical flow of the lower-central region (assumed
-    road): D = d Z / (dv - d) per sample, median over samples."""
+def estimate_ego_forward_m(flow_px: np.ndarray, geometry: FlowGeometry, min_rows_below_horizon: int = 45,
+                           band_fraction: float = 0.45) -> float:
+    """Forward travel (m) between the two frames from the vertical flow of the central road band just below the
+    horizon (rows cy + min_rows .. cy + band_fraction (H - cy): far enough for small displacements, near enough for
+    texture): D = d Z / (dv - d) per sample, median over samples."""
     h, w = flow_px.shape[:2]
-    v0 = int(geometry.cy_px + max(min_rows_below_horizon, 0.3 * (h - geometry.cy_px)))
-    rows = np.arange(v0, h, 4)
+    v0 = int(geometry.cy_px + min_rows_below_horizon)
+    v1 = int(geometry.cy_px + max(band_fraction * (h - geometry.cy_px), min_rows_below_horizon + 8))
+    rows = np.arange(v0, min(v1, h), 2)
     cols = np.arange(int(0.4 * w), int(0.6 * w), 8)
     if len(rows) == 0 or len(cols) == 0:
         return 0.0
@@ -115,7 +122,7 @@ def estimate_at_pixel(
     geometry: FlowGeometry,
     forward_m: float,
     dt_s: float,
-    moving_threshold_mps: float = 1.5,
+    moving_threshold_mps: float = 2.0,
     fallback_depth_m: float = 40.0,
     patch_half_px: int = 7,
 ) -> FlowEstimate:
@@ -130,7 +137,8 @@ def estimate_at_pixel(
     depth_m = g.fy_px * g.camera_height_m / (row - g.cy_px) if row is not None else fallback_depth_m
     shift_px, divergence = _affine_flow(flow_px, u, v, patch_half_px)
     # Fronto-parallel looming: displacement = offset (1 - Z_cur / Z_prev), so div = 2 (1 - Z_cur / Z_prev).
-    depth_prev_m = depth_m / max(1.0 - divergence / 2.0, 1e-3)
+    # Clamped to a scale change of at most 2x between the frames: beyond that the affine fit is noise.
+    depth_prev_m = depth_m / float(np.clip(1.0 - divergence / 2.0, 0.5, 2.0))
     x, y = (u_px - g.cx_px) / g.fx_px, (v_px - g.cy_px) / g.fy_px
     xp, yp = (u_px - shift_px[0] - g.cx_px) / g.fx_px, (v_px - shift_px[1] - g.cy_px) / g.fy_px
     range_m = depth_m * np.sqrt(1 + x * x + y * y)

@@ -48,7 +48,7 @@ def _gray(path: str) -> np.ndarray:
 
 
 def flow_predictions(records: Sequence[QARecord], camera_height_m: float = 1.51,
-                     moving_threshold_mps: float = 1.5, show_progress: bool = True) -> dict[str, str]:
+                     moving_threshold_mps: float = 2.0, show_progress: bool = True) -> dict[str, str]:
     """Optical-flow answers from the last two frames of each record (the unmarked keyframe and the frame before).
 
     Flow is computed once per keyframe and shared by all of its queries.

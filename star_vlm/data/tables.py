@@ -55,3 +55,23 @@ def get_record(nusc: NuScenes, table: str, token: str, context: str) -> dict:
     except KeyError:
         raise StarVLMError(f"{Path(nusc.dataroot) / nusc.version / (table + '.json')}: no record with token "
                            f"'{token}' (referred to by {context})") from None
+
+
+def rotation_matrices(rotation_wxyz: np.ndarray) -> np.ndarray:
+    """(N, 3, 3) rotation matrices of (N, 4) quaternions (w, x, y, z), normalised first (as pyquaternion does)."""
+    q = rotation_wxyz / np.linalg.norm(rotation_wxyz, axis=1, keepdims=True)
+    w, x, y, z = q.T
+    return np.stack([
+        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], axis=1),
+        np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], axis=1),
+        np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], axis=1),
+    ], axis=1)
+
+
+def transform_matrices(translation_m: np.ndarray, rotation_wxyz: np.ndarray) -> np.ndarray:
+    """(N, 4, 4) `transform_matrix` of (N, 3) translations and (N, 4) quaternions."""
+    out = np.zeros((len(translation_m), 4, 4))
+    out[:, :3, :3] = rotation_matrices(rotation_wxyz.reshape(-1, 4))
+    out[:, :3, 3] = translation_m
+    out[:, 3, 3] = 1.0
+    return out

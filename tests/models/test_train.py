@@ -83,3 +83,20 @@ def test_train_then_eval_commands(qa, tmp_path):
     preds = [json.loads(line) for line in (out / "predictions.jsonl").read_text().splitlines()]
     assert len(preds) == 12 and set(preds[0]) == {"id", "prediction"}
     assert json.loads((out / "metrics.json").read_text())["counts"]["records"] == 12
+
+
+def test_balance_motion_draws_both_classes_equally():
+    from star_vlm.evaluate.records import QARecord
+    from star_vlm.train import sample_sequence
+    from star_vlm.train_config import TrainConfig
+
+    def rec(i, label):
+        return QARecord(f"r{i}", "motion", "radar", "train", label, "<image>q", "a", ("x.jpg",), (1, 1), 5.0)
+
+    pools = {"motion": [rec(i, "moving" if i < 10 else "static") for i in range(100)]}  # 10 % moving
+    cfg = TrainConfig.model_validate({"data": {"qa_files": ["unused.jsonl"], "mixture": {"motion": 1.0, "radial_velocity": 0.0}}})
+    plain = sum(r.label == "moving" for r in sample_sequence(pools, cfg, 4000)) / 4000
+    balanced_cfg = cfg.model_copy(update={"data": cfg.data.model_copy(update={"balance_motion": True})})
+    balanced = sum(r.label == "moving" for r in sample_sequence(pools, balanced_cfg, 4000)) / 4000
+    assert abs(plain - 0.1) < 0.02
+    assert abs(balanced - 0.5) < 0.03

@@ -1,0 +1,358 @@
+"""A `KeyframeBatch` of many samples straight from the devkit's tables: the fast twin of `loader.load_keyframe`.
+
+Per sample only the table walk is Python (tokens, prev links, file names); the rest is done once for the batch:
+ego poses and calibrations converted in one vectorised quaternion pass per unique record, every pcd decoded from
+one joined byte buffer with numpy (header parsed once per distinct header), box velocities of the whole annotation
+table by vectorised finite differences (`AnnotationIndex`, the devkit's `box_velocity` rule), image files checked
+against one listing per folder. A sample that any check would reject is loaded again by `load_keyframe`, whose
+SampleError becomes its SkippedSample, so both paths skip the same samples for the same reasons.
+"""
+from __future__ import annotations
+
+import itertools
+import operator
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from nuscenes.nuscenes import NuScenes
+
+from star_vlm.config import BenchConfig
+from star_vlm.data.batch import KeyframeBatch, batch_from_records
+from star_vlm.data.can_bus import can_pose_path, can_velocity_at
+from star_vlm.data.loader import SampleError, SkippedSample, _can_stream, load_keyframe
+from star_vlm.data.pcd import COL, RADAR_COLUMNS, RADAR_FILTERS, _dtype, _header
+from star_vlm.data.tables import get_record, rotation_matrices, transform_matrices
+from star_vlm.errors import StarVLMError
+from star_vlm.labels import attribute_motion
+
+MAX_BOX_TIME_DIFF_S = 1.5  # devkit box_velocity default (doubled for a centred difference)
+
+
+@dataclass(frozen=True)
+class AnnotationIndex:
+    """The sample_annotation table as arrays, built once per dataroot (token -> row, boxes, velocities)."""
+
+    row: dict[str, int]
+    tokens: list[str]
+    categories: list[str]
+    center_global_m: np.ndarray  # (T, 3)
+    size_wlh_m: np.ndarray  # (T, 3)
+    rotation_global: np.ndarray  # (T, 3, 3)
+    velocity_global_mps: np.ndarray  # (T, 3) = nusc.box_velocity of every row
+    attribute_motion: np.ndarray  # (T,) int8
+
+
+def _floats(rows: list, key: str, width: int) -> np.ndarray:
+    """(T, width) float array of one list-valued field of every table row."""
+    flat = itertools.chain.from_iterable(map(operator.itemgetter(key), rows))
+    return np.fromiter(flat, dtype=float, count=width * len(rows)).reshape(-1, width)
+
+
+def annotation_index(nusc: NuScenes) -> AnnotationIndex:
+    rows = nusc.sample_annotation
+    tokens = [r["token"] for r in rows]
+    row = {t: i for i, t in enumerate(tokens)}
+    center = _floats(rows, "translation", 3)
+    sample_time_s = {s["token"]: 1e-6 * s["timestamp"] for s in nusc.sample}
+    time_s = np.array([sample_time_s[r["sample_token"]] for r in rows], dtype=float)
+    prev = np.array([row.get(r["prev"], -1) for r in rows], dtype=np.int64)
+    nxt = np.array([row.get(r["next"], -1) for r in rows], dtype=np.int64)
+    here = np.arange(len(rows))
+    first, last = np.where(prev >= 0, prev, here), np.where(nxt >= 0, nxt, here)
+    time_diff_s = time_s[last] - time_s[first]
+    limit_s = np.where((prev >= 0) & (nxt >= 0), 2 * MAX_BOX_TIME_DIFF_S, MAX_BOX_TIME_DIFF_S)
+    usable = ((prev >= 0) | (nxt >= 0)) & ~(time_diff_s > limit_s)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        velocity = np.where(usable[:, None], (center[last] - center[first]) / time_diff_s[:, None], np.nan)
+    attr_name = {a["token"]: a["name"] for a in nusc.attribute}
+    code_of: dict[tuple[str, ...], int] = {}  # one attribute_motion call per distinct attribute list
+    keys = [tuple(r["attribute_tokens"]) for r in rows]
+    try:
+        for key in set(keys):
+            code_of[key] = int(attribute_motion((tuple(attr_name[a] for a in key),))[0])
+    except KeyError as exc:
+        raise StarVLMError(f"{nusc.dataroot}/{nusc.version}/attribute.json: no record with token {exc} (referred "
+                           f"to by a sample_annotation)") from None
+    return AnnotationIndex(
+        row=row, tokens=tokens, categories=[r["category_name"] for r in rows], center_global_m=center,
+        size_wlh_m=_floats(rows, "size", 3), rotation_global=rotation_matrices(_floats(rows, "rotation", 4)),
+        velocity_global_mps=velocity, attribute_motion=np.array([code_of[k] for k in keys], dtype=np.int8),
+    )
+
+
+class _Files:
+    """File checks against one directory listing per folder."""
+
+    def __init__(self, dataroot: str):
+        self.dataroot = dataroot
+        self.listing: dict[str, set[str]] = {}
+
+    def exists(self, filename: str) -> bool:
+        folder, name = os.path.split(filename)
+        names = self.listing.get(folder)
+        if names is None:
+            try:
+                with os.scandir(os.path.join(self.dataroot, folder)) as it:
+                    names = {e.name for e in it if e.is_file()}
+            except OSError:
+                names = set()
+            self.listing[folder] = names
+        return name in names
+
+
+class _Reject(Exception):
+    """A fast check failed: the sample goes through load_keyframe to get its exact error."""
+
+
+def _size_ok(sd: dict) -> bool:
+    return int(sd.get("width") or 0) > 0 and int(sd.get("height") or 0) > 0
+
+
+def _intrinsic_ok(nusc: NuScenes, sd: dict, cache: dict[str, bool]) -> bool:
+    """loader.camera_frame's intrinsic check, once per calibrated_sensor record."""
+    token = sd["calibrated_sensor_token"]
+    if token not in cache:
+        intrinsic = np.asarray(nusc.get("calibrated_sensor", token).get("camera_intrinsic") or [], dtype=float)
+        cache[token] = intrinsic.shape == (3, 3) and bool(np.isfinite(intrinsic).all()) and intrinsic[0, 0] > 0
+    return cache[token]
+
+
+def _can_velocity(dataroot: str, scene_name: str, t_us: int, source: str, files: dict) -> np.ndarray | None:
+    """CAN bus ego velocity at t_us where the scene has the expansion (loader.ego_velocity's rule), else None."""
+    if scene_name not in files:
+        path = can_pose_path(dataroot, scene_name)
+        files[scene_name] = path if path.is_file() else None
+    path = files[scene_name]
+    vel = None if path is None else can_velocity_at(*_can_stream(path), t_us)
+    if vel is None and source == "can_bus":
+        raise _Reject
+    return vel
+
+
+def _walk(nusc: NuScenes, token: str, steps: int) -> str:
+    for _ in range(steps):
+        token = nusc.get("sample_data", token)["prev"]
+        if not token:
+            raise _Reject
+    return token
+
+
+def _pcd_layout(path: str, blob: bytes, cache: dict) -> tuple[np.dtype, int, int]:
+    """(dtype, width, data offset) of a radar pcd. The header is parsed in full once per distinct header text
+    with its WIDTH and POINTS values blanked out (they differ from file to file); otherwise only WIDTH is read."""
+    end = blob.find(b"\nDATA ")
+    end = blob.find(b"\n", end + 1) if end >= 0 else -1
+    w0 = blob.find(b"\nWIDTH ", 0, end)
+    p0 = blob.find(b"\nPOINTS ", 0, end)
+    if end < 0 or w0 < 0 or p0 < 0:
+        raise _Reject
+    w1, p1 = blob.find(b"\n", w0 + 1), blob.find(b"\n", p0 + 1)
+    key = (blob[:w0], blob[w1:p0], blob[p1:end + 1])  # WIDTH precedes POINTS in every nuScenes pcd
+    dtype = cache.get(key)
+    try:
+        width = int(blob[w0 + 7:w1])
+        if dtype is None:
+            fields, offset = _header(path, blob)
+            if offset != end + 1 or not p0 > w1:
+                raise _Reject
+            dtype = cache[key] = _dtype(path, fields)
+    except (StarVLMError, ValueError):
+        raise _Reject from None
+    if width <= 0 or len(blob) - end - 1 < width * dtype.itemsize:
+        raise _Reject
+    return dtype, width, end + 1
+
+
+def load_batch(nusc: NuScenes, pairs: list[tuple[dict, dict]], cfg: BenchConfig,
+               index: AnnotationIndex | None = None) -> tuple[KeyframeBatch, list[SkippedSample]]:
+    """The KeyframeBatch of the usable (scene, sample) pairs, in order, and the skipped ones with their reasons.
+
+    Same content as `batch_from_records([load_keyframe(...) ...])`. With calibration perturbations active the
+    reference loader is used (stress runs are not the hot path).
+    """
+    if cfg.perturbation.active:
+        records, skipped = [], []
+        for scene, sample in pairs:
+            try:
+                records.append(load_keyframe(nusc, scene, sample, cfg))
+            except SampleError as exc:
+                skipped.append(SkippedSample(sample["token"], str(exc)))
+        return batch_from_records(records), skipped
+    index = annotation_index(nusc) if index is None else index
+    files, headers, root = _Files(nusc.dataroot), {}, nusc.dataroot
+    cam_ch, radar_ch, k, stride = cfg.projection.camera_channel, cfg.radar.channel, cfg.frames.count, cfg.frames.stride
+    prefixes = tuple(cfg.anno.category_prefixes)
+    kf, skipped, rejected = [], [], []
+    pose_tokens: dict[str, int] = {}
+    calib_tokens: dict[str, int] = {}
+    sweeps, blobs, anns = [], [], []
+    can_files: dict[str, Path | None] = {}
+    intrinsic_ok: dict[str, bool] = {}
+
+    def pose(token: str) -> int:
+        return pose_tokens.setdefault(token, len(pose_tokens))
+
+    def calib(token: str) -> int:
+        return calib_tokens.setdefault(token, len(calib_tokens))
+
+    for scene, sample in pairs:
+        try:
+            data = sample["data"]
+            if cam_ch not in data or radar_ch not in data:
+                raise _Reject
+            cam = nusc.get("sample_data", data[cam_ch])
+            if not files.exists(cam["filename"]) or not _size_ok(cam):
+                raise _Reject
+            token = cam["token"]
+            for _ in range(k - 1):  # the temporal frames: prev links exist and their images too
+                try:
+                    token = _walk(nusc, token, stride)
+                except _Reject:
+                    if cfg.frames.at_scene_start == "skip":
+                        raise
+                    break
+                frame = nusc.get("sample_data", token)
+                if not (files.exists(frame["filename"]) and _size_ok(frame)
+                        and _intrinsic_ok(nusc, frame, intrinsic_ok)):
+                    raise _Reject
+            if not cam["prev"] and not cam["next"]:
+                raise _Reject
+            prev = nusc.get("sample_data", cam["prev"]) if cam["prev"] else cam
+            nxt = nusc.get("sample_data", cam["next"]) if cam["next"] else cam
+            if nxt["timestamp"] <= prev["timestamp"]:
+                raise _Reject
+            chain, token = [], data[radar_ch]
+            while token and len(chain) < cfg.radar.sweeps:
+                sd = nusc.get("sample_data", token)
+                path = os.path.join(root, sd["filename"])
+                try:
+                    with open(path, "rb") as fh:
+                        blob = fh.read()
+                except OSError:
+                    raise _Reject from None
+                chain.append((sd, blob, _pcd_layout(path, blob, headers)))
+                token = sd["prev"]
+            can = None if cfg.ego.source == "poses" else _can_velocity(root, scene["name"], int(cam["timestamp"]),
+                                                                      cfg.ego.source, can_files)
+            if not _intrinsic_ok(nusc, cam, intrinsic_ok):
+                raise _Reject
+            rows = sorted((index.row[t] for t in sample["anns"] if index.categories[index.row[t]].startswith(prefixes)),
+                          key=index.tokens.__getitem__)
+        except (_Reject, KeyError):
+            rejected.append((scene, sample))
+            continue
+        b = len(kf)
+        kf.append((scene, sample, cam, calib(cam["calibrated_sensor_token"]), pose(cam["ego_pose_token"]),
+                   prev["timestamp"], pose(prev["ego_pose_token"]), nxt["timestamp"], pose(nxt["ego_pose_token"]), can))
+        for i, (sd, blob, layout) in enumerate(chain):
+            sweeps.append((b, i, sd["token"], calib(sd["calibrated_sensor_token"]), pose(sd["ego_pose_token"])))
+            blobs.append((blob, layout))
+        anns.append(rows)
+    for scene, sample in rejected:
+        _reference_reject(nusc, scene, sample, cfg, skipped)
+    decoded, bad = _decode(blobs, cfg.radar.filter)
+    order = {p[1]["token"]: i for i, p in enumerate(pairs)}
+    if len(bad):  # a NaN inside a cloud: those samples go through the reference loader, the rest is rebuilt
+        bad_samples = {kf[sweeps[s][0]][1]["token"] for s in bad}
+        batch, _ = load_batch(nusc, [kf_[:2] for kf_ in kf if kf_[1]["token"] not in bad_samples], cfg, index)
+        for scene, sample, *_rest in kf:
+            if sample["token"] in bad_samples:
+                _reference_reject(nusc, scene, sample, cfg, skipped)
+    else:
+        batch = _assemble(nusc, kf, sweeps, decoded, anns, index, list(pose_tokens), list(calib_tokens))
+    return batch, sorted(skipped, key=lambda s: order[s.sample_token])
+
+
+def _reference_reject(nusc: NuScenes, scene: dict, sample: dict, cfg: BenchConfig, skipped: list) -> None:
+    try:
+        load_keyframe(nusc, scene, sample, cfg)
+    except SampleError as exc:
+        skipped.append(SkippedSample(sample["token"], str(exc)))
+        return
+    raise StarVLMError(f"sample {sample['token']}: the batch loader rejected it but load_keyframe reads it; "
+                       f"please report this disagreement")
+
+
+def _decode(blobs: list, radar_filter: str) -> tuple[tuple[np.ndarray, np.ndarray, np.ndarray], np.ndarray]:
+    """((points (P, 18), pcd_row (P,), sweep (P,)) of every sweep, radar filter applied; bad sweeps).
+
+    Bad: a non-finite value in a cloud that is not an empty sweep (NaN first point, the nuScenes marker)."""
+    widths = np.array([layout[1] for _, layout in blobs], dtype=np.int64)
+    empty = np.zeros(len(blobs), dtype=bool)
+    points = np.empty((int(widths.sum()), len(RADAR_COLUMNS)))
+    starts = np.concatenate([[0], np.cumsum(widths)])
+    for dtype in {layout[0] for _, layout in blobs}:  # normally one header layout for the whole export
+        members = [s for s, (_, layout) in enumerate(blobs) if layout[0] == dtype]
+        joined = b"".join(blobs[s][0][blobs[s][1][2]:blobs[s][1][2] + blobs[s][1][1] * dtype.itemsize] for s in members)
+        rec = np.frombuffer(joined, dtype=dtype)
+        rows = np.concatenate([np.arange(starts[s], starts[s + 1]) for s in members])
+        for c, name in enumerate(RADAR_COLUMNS):
+            points[rows, c] = rec[name]
+    first = points[starts[:-1][widths > 0]]
+    empty[widths > 0] = np.isnan(first).any(axis=1)  # the nuScenes empty-sweep marker
+    sweep = np.repeat(np.arange(len(blobs)), widths)
+    pcd_row = np.arange(len(points)) - starts[sweep]
+    bad = np.unique(sweep[~np.isfinite(points).all(axis=1) & ~empty[sweep]])
+    invalid_ok, dyn_ok, ambig_ok = RADAR_FILTERS[radar_filter]
+    keep = (~empty[sweep] & np.isin(points[:, COL["invalid_state"]], invalid_ok)
+            & np.isin(points[:, COL["dyn_prop"]], dyn_ok) & np.isin(points[:, COL["ambig_state"]], ambig_ok))
+    return (points[keep], pcd_row[keep], sweep[keep]), bad
+
+
+def _invert_rigid(m: np.ndarray) -> np.ndarray:
+    out = np.zeros_like(m)
+    rot_t = m[:, :3, :3].transpose(0, 2, 1)
+    out[:, :3, :3] = rot_t
+    out[:, :3, 3] = -(rot_t @ m[:, :3, 3:4])[..., 0]
+    out[:, 3, 3] = 1.0
+    return out
+
+
+def _assemble(nusc, kf, sweeps, decoded, anns, index, pose_list, calib_list) -> KeyframeBatch:
+    poses = [get_record(nusc, "ego_pose", t, "a sample_data") for t in pose_list]
+    calibs = [get_record(nusc, "calibrated_sensor", t, "a sample_data") for t in calib_list]
+    pose_m = transform_matrices(np.array([p["translation"] for p in poses], dtype=float).reshape(-1, 3),
+                                np.array([p["rotation"] for p in poses], dtype=float).reshape(-1, 4))
+    calib_m = transform_matrices(np.array([c["translation"] for c in calibs], dtype=float).reshape(-1, 3),
+                                 np.array([c["rotation"] for c in calibs], dtype=float).reshape(-1, 4))
+    cam_calib = np.array([r[3] for r in kf], dtype=np.int64)
+    cam_pose, prev_pose, next_pose = (np.array([r[i] for r in kf], dtype=np.int64) for i in (4, 6, 8))
+    intrinsic = np.array([calibs[c].get("camera_intrinsic") or np.full((3, 3), np.nan) for c in cam_calib],
+                         dtype=float).reshape(-1, 3, 3)
+    ego_from_camera, global_from_ego = calib_m[cam_calib], pose_m[cam_pose]
+    camera_from_global = _invert_rigid(ego_from_camera) @ _invert_rigid(global_from_ego)
+    cam_offset = np.concatenate([ego_from_camera[:, :3, 3], np.ones((len(kf), 1))], axis=1)[..., None]  # (B, 4, 1)
+    dt_s = 1e-6 * (np.array([r[7] for r in kf], dtype=float) - np.array([r[5] for r in kf], dtype=float))
+    first, last = pose_m[prev_pose], pose_m[next_pose]
+    v_ego_global = (last[:, :3, 3] - first[:, :3, 3]) / dt_s[:, None]
+    v_cam_global = ((last @ cam_offset)[:, :3, 0] - (first @ cam_offset)[:, :3, 0]) / dt_s[:, None]
+    v_ego = (global_from_ego[:, :3, :3].transpose(0, 2, 1) @ v_ego_global[..., None])[..., 0]
+    can = [r[9] for r in kf]
+    if any(v is not None for v in can):
+        v_ego = np.array([v_ego[b] if v is None else v for b, v in enumerate(can)]).reshape(-1, 3)
+    sweep_kf = np.array([s[0] for s in sweeps], dtype=np.int64)
+    global_from_radar = pose_m[[s[4] for s in sweeps]] @ calib_m[[s[3] for s in sweeps]]
+    points, pcd_row, point_sweep = decoded
+    rows = np.array([r for rs in anns for r in rs], dtype=np.int64)
+    return KeyframeBatch(
+        sample_tokens=tuple(r[1]["token"] for r in kf),
+        camera_tokens=tuple(r[2]["token"] for r in kf),
+        intrinsic=intrinsic,
+        image_size_px=np.array([(r[2]["width"], r[2]["height"]) for r in kf], dtype=float).reshape(-1, 2),
+        camera_from_global=camera_from_global,
+        camera_position_global_m=(global_from_ego @ cam_offset)[:, :3, 0],
+        camera_velocity_global_mps=v_cam_global,
+        ego_velocity_ego_mps=v_ego,
+        sweep_tokens=tuple(s[2] for s in sweeps),
+        sweep_keyframe=sweep_kf,
+        sweep_index=np.array([s[1] for s in sweeps], dtype=np.int64),
+        camera_from_radar=(camera_from_global[sweep_kf] @ global_from_radar).reshape(-1, 4, 4),
+        points=points, pcd_row=pcd_row.astype(np.int64), point_sweep=point_sweep.astype(np.int64),
+        ann_tokens=tuple(index.tokens[r] for r in rows),
+        ann_keyframe=np.repeat(np.arange(len(anns)), [len(rs) for rs in anns]).astype(np.int64),
+        ann_center_global_m=index.center_global_m[rows], ann_size_wlh_m=index.size_wlh_m[rows],
+        ann_rotation_global=index.rotation_global[rows], ann_velocity_global_mps=index.velocity_global_mps[rows],
+        ann_attribute_motion=index.attribute_motion[rows],
+    )
