@@ -78,11 +78,11 @@ def occlusion_keep_mask_batch(uv_px: np.ndarray, depth_m: np.ndarray, group: np.
     shifted = np.column_stack([uv_px[:, 0] + group * span, uv_px[:, 1]])  # keyframes side by side along u
     tree = cKDTree(shifted, balanced_tree=False, compact_nodes=False)  # quicker to build; same pairs
     pairs = tree.query_pairs(radius_px * (1 + 1e-9) + 1e-9, output_type="ndarray")  # candidates
-    diff = uv_px[pairs[:, 0]] - uv_px[pairs[:, 1]]
-    dist = np.sqrt(diff[:, 0] * diff[:, 0] + diff[:, 1] * diff[:, 1])  # exact, from the unshifted pixels
-    pairs, dist = pairs[dist <= radius_px], dist[dist <= radius_px]
-    src, dst = np.concatenate([pairs[:, 0], pairs[:, 1]]), np.concatenate([pairs[:, 1], pairs[:, 0]])
-    dist = np.concatenate([dist, dist])
+    i, j = pairs[:, 0], pairs[:, 1]
+    du, dv = uv_px[:, 0][i] - uv_px[:, 0][j], uv_px[:, 1][i] - uv_px[:, 1][j]
+    dist = np.sqrt(du * du + dv * dv)  # exact, from the unshifted pixels
+    within = dist <= radius_px
+    src, dst, dist = np.r_[i[within], j[within]], np.r_[j[within], i[within]], np.r_[dist[within], dist[within]]
     closer = depth_m[dst] < depth_m[src] - depth_margin_m
     occluded = np.zeros(n, dtype=bool)
     if mode == "any":

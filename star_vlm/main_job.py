@@ -19,6 +19,7 @@ import pydantic
 
 from star_vlm.config import load_bench_config
 from star_vlm.errors import StarVLMError
+from star_vlm.jsonio import write_json, write_text_atomic
 from typedyaml import StrictModel, apply_overrides, load_yaml, validate
 
 DEFAULT_RUN_CONFIG = Path(__file__).resolve().parent.parent / "configs" / "run" / "default.yaml"
@@ -112,8 +113,7 @@ def eval_subset(bench: Path, cfg: EvalStep) -> Path:
     if not keep:
         raise StarVLMError(f"{bench}: no held-out (split 'eval') QA records")
     path = bench / "qa_eval_subset.jsonl"
-    path.write_text("".join(line + "\n" for line in keep), encoding="utf-8")
-    return path
+    return write_text_atomic(path, "".join(line + "\n" for line in keep))
 
 
 def run_main_job(out: str | Path, cfg: RunConfig = RunConfig()) -> Path:
@@ -141,7 +141,7 @@ def run_main_job(out: str | Path, cfg: RunConfig = RunConfig()) -> Path:
     qa_files = [bench / name for name in QA_NAMES]
     records = read_qa_files(qa_files)
     truth = truth_for_qa_records(data, version, [dataclasses.asdict(r) for r in records])
-    (out / "truth.json").write_text(json.dumps(truth, sort_keys=True) + "\n")
+    write_json(out / "truth.json", truth, indent=None)
     train_records = select_split(records, "train", "all")
     eval_file = eval_subset(bench, cfg.eval)
     eval_records = read_qa_files([eval_file])
@@ -165,5 +165,5 @@ def run_main_job(out: str | Path, cfg: RunConfig = RunConfig()) -> Path:
         method_dir.mkdir(parents=True, exist_ok=True)
         write_predictions(method_dir / "predictions.jsonl", predictions)
         metrics[name] = score(eval_records, predictions, truth, allow_missing=(name == "oracle"))
-        (method_dir / "metrics.json").write_text(json.dumps(metrics[name], indent=2) + "\n")
+        write_json(method_dir / "metrics.json", metrics[name])
     return write_report(out, eval_records, metrics, audit, timings, cfg)

@@ -13,6 +13,7 @@ import numpy as np
 
 from star_vlm.evaluate.parse import parse_answer
 from star_vlm.evaluate.records import QARecord, read_predictions
+from star_vlm.jsonio import write_json, write_text_atomic
 
 METHOD_TITLES = {"prior": "Prior (train mean / majority)", "flow": "Optical flow + flat ground (no language)",
                  "tiny_vlm": "Tiny Qwen3-VL, trained here", "oracle": "Oracle (exact truth)"}
@@ -139,7 +140,6 @@ Full numbers: `audit/audit.json` and the plots in `audit/`.
 
 {chr(10).join(f'- {k}: {v:.1f}' for k, v in timings.items())}
 """
-    (out / "results.json").write_text(json.dumps({"metrics": metrics, "timings_s": dict(timings)}, indent=2) + "\n")
+    write_json(out / "results.json", {"metrics": metrics, "timings_s": dict(timings)})
     path = out / "report.md"
-    path.write_text(text)
-    return path
+    return write_text_atomic(path, text)

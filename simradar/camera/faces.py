@@ -189,15 +189,15 @@ def visible_faces(
     width_px, height_px = size_px
     rot, shift = camera_from_global.rotation, camera_from_global.translation_m
     corners_camera = geometry.corners_global_m @ rot.T + shift  # (N, 8, 3)
-    x, y, z = corners_camera[..., 0], corners_camera[..., 1], corners_camera[..., 2]
+    x, y, z = np.ascontiguousarray(corners_camera.transpose(2, 1, 0))  # each (8, N): numpy reduces short rows slowly
     fx, fy, cx, cy = intrinsic[0, 0], intrinsic[1, 1], intrinsic[0, 2], intrinsic[1, 2]
     # A box is outside the frustum when all its corners are beyond one of its planes (through the optical centre).
     outside = (
-        np.all(z < near_m, axis=1)
-        | np.all(fx * x + (cx + 1.0) * z < 0, axis=1)
-        | np.all(fx * x + (cx - width_px) * z > 0, axis=1)
-        | np.all(fy * y + (cy + 1.0) * z < 0, axis=1)
-        | np.all(fy * y + (cy - height_px) * z > 0, axis=1)
+        np.all(z < near_m, axis=0)
+        | np.all(fx * x + (cx + 1.0) * z < 0, axis=0)
+        | np.all(fx * x + (cx - width_px) * z > 0, axis=0)
+        | np.all(fy * y + (cy + 1.0) * z < 0, axis=0)
+        | np.all(fy * y + (cy - height_px) * z > 0, axis=0)
     )
     inside = np.flatnonzero(~outside)
     normals = geometry.normals_global[inside]
@@ -225,7 +225,7 @@ def visible_faces(
         normal_global=normal_global,
         normal_camera=normal_camera,
         offset_camera_m=offset,
-        center_depth_m=corners[:, :, 2].mean(axis=1),
+        center_depth_m=np.mean(corners[:, :, 2].T, axis=0),
         detailed=detailed,
         details_camera_m=c3 + s * (c2 - c3) + h * (c0 - c3),
         detail_code=templates[..., 4].astype(int),

@@ -71,7 +71,7 @@ def face_polygons(faces: VisibleFaces, intrinsic: np.ndarray, size_px: tuple[int
     n = len(faces)
     body = np.zeros((n, MAX_VERTICES, 2))
     valid = np.ones(n, bool)
-    in_front = faces.corners_camera_m[:, :, 2].min(axis=1) >= near_m
+    in_front = np.min(faces.corners_camera_m[:, :, 2].T, axis=0) >= near_m
     # The usual case, vectorised: nothing to clip. Quads are padded by repeating their last corner.
     pad = [0, 1, 2, 3] + [3] * (MAX_VERTICES - 4)
     front = np.flatnonzero(in_front)
@@ -81,10 +81,11 @@ def face_polygons(faces: VisibleFaces, intrinsic: np.ndarray, size_px: tuple[int
         valid[i] = len(clipped) >= 3
         if valid[i]:
             body[i] = _padded(project_polygon(clipped, intrinsic))
-    x, y = body[..., 0], body[..., 1]
-    area = 0.5 * np.abs(np.sum(x * np.roll(y, -1, axis=1) - np.roll(x, -1, axis=1) * y, axis=1))
-    lo = np.maximum(np.floor(body.min(axis=1)), 0).astype(int)
-    hi = np.minimum(np.ceil(body.max(axis=1)).astype(int) + 1, np.array(size_px))
+    vertices = np.ascontiguousarray(body.transpose(1, 2, 0))  # (MAX_VERTICES, 2, F): numpy reduces short rows slowly
+    x, y = vertices[:, 0], vertices[:, 1]
+    area = 0.5 * np.abs(np.sum(x * np.roll(y, -1, axis=0) - np.roll(x, -1, axis=0) * y, axis=0))
+    lo = np.maximum(np.floor(vertices.min(axis=0)), 0).astype(int).T
+    hi = np.minimum(np.ceil(vertices.max(axis=0)).astype(int).T + 1, np.array(size_px))
     keep = np.flatnonzero(valid & (area >= MIN_AREA_PX2) & np.all(hi > lo, axis=1))
 
     # Details of the kept faces that have them.

@@ -33,6 +33,7 @@ class GroundGrain:
     ego_ground_from_pixel: np.ndarray  # (3, 3) homography: (u, v - row0, 1) -> homogeneous ego-frame ground (x, y) m
     weight: np.ndarray  # (rows, W) float32 grain amplitude in DN per stored tile level (0 beyond max_range_m)
     bias: np.ndarray  # (rows, W) float32 TILE_ZERO * weight: the weight times the stored zero level
+    bias_less_128: np.ndarray  # (rows, W) float32 bias - 128
     tile: np.ndarray  # (TILE_TEXELS, TILE_TEXELS) float32, zero mean, unit std
     repeated: np.ndarray  # (S, S) uint8: the tile repeated, texel (i, j) at tile texel ((i, j) - origin) mod TILE
     origin_texels: int  # repeated-tile texel of the global ground point (0, 0) + k periods
@@ -82,15 +83,13 @@ def ground_grain(camera: CameraConfig, amplitude_dn: float = 14.0, max_range_m: 
     index = (np.arange(size) - reach) % TILE_TEXELS
     levels = np.round(TILE_ZERO + TILE_LEVELS * tile / np.abs(tile).max()).astype(np.uint8)
     weight = (amplitude_dn * fade * np.abs(tile).max() / TILE_LEVELS).astype(np.float32)
-    return GroundGrain(row0, homography, weight, weight * np.float32(TILE_ZERO), tile,
+    bias = weight * np.float32(TILE_ZERO)
+    return GroundGrain(row0, homography, weight, bias, bias - np.float32(128.0), tile,
                        np.ascontiguousarray(levels[index[:, None], index[None, :]]), reach)
 
 
-def grain_offset_dn(ego: EgoState, camera: CameraConfig) -> np.ndarray | None:
-    """(rows, W) float32 signed grain of the ground band (rows from `ground_grain(camera).row0`), DN."""
-    grain = ground_grain(camera)
-    if grain is None:
-        return None
+def _levels(grain: GroundGrain, ego: EgoState) -> np.ndarray:
+    """(rows, W) uint8 stored tile levels under each pixel of the band for this ego pose (TILE_ZERO off the tile)."""
     c, s = np.cos(ego.yaw_global_rad), np.sin(ego.yaw_global_rad)
     # The tile is periodic: only the ego position modulo one period matters.
     period_m = TILE_TEXELS * TEXEL_M
@@ -98,16 +97,27 @@ def grain_offset_dn(ego: EgoState, camera: CameraConfig) -> np.ndarray | None:
     # ego ground (m) -> repeated-tile texels: rotate by the ego yaw, scale, shift by the ego position.
     texel_from_ego = np.array([[c / TEXEL_M, -s / TEXEL_M, px], [s / TEXEL_M, c / TEXEL_M, py], [0.0, 0.0, 1.0]])
     rows, width = grain.weight.shape
-    levels = cv2.warpPerspective(grain.repeated, texel_from_ego @ grain.ego_ground_from_pixel, (width, rows),
-                                 flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP, borderMode=cv2.BORDER_CONSTANT,
-                                 borderValue=TILE_ZERO)
-    return cv2.subtract(cv2.multiply(levels, grain.weight, dtype=cv2.CV_32F), grain.bias)
+    return cv2.warpPerspective(grain.repeated, texel_from_ego @ grain.ego_ground_from_pixel, (width, rows),
+                               flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP, borderMode=cv2.BORDER_CONSTANT,
+                               borderValue=TILE_ZERO)
+
+
+def grain_offset_dn(ego: EgoState, camera: CameraConfig) -> np.ndarray | None:
+    """(rows, W) float32 signed grain of the ground band (rows from `ground_grain(camera).row0`), DN."""
+    grain = ground_grain(camera)
+    if grain is None:
+        return None
+    return cv2.subtract(cv2.multiply(_levels(grain, ego), grain.weight, dtype=cv2.CV_32F), grain.bias)
 
 
 def add_ground_grain(rgb: np.ndarray, ego: EgoState, camera: CameraConfig) -> None:
-    """Add the world-anchored grain to the ground band of `rgb` (H, W, 3) uint8, in place."""
-    offset = grain_offset_dn(ego, camera)
-    if offset is None:
+    """Add the world-anchored grain to the ground band of `rgb` (H, W, 3) uint8, in place (saturating)."""
+    grain = ground_grain(camera)
+    if grain is None:
         return
-    band = rgb[ground_grain(camera).row0:]  # a view: the saturating add writes into rgb
-    cv2.add(band, cv2.cvtColor(offset, cv2.COLOR_GRAY2RGB), dst=band, dtype=cv2.CV_8U)
+    # The signed offset + 128 as uint8 (the grain stays far below +-127 DN), then one saturating pass per pixel:
+    # band + (offset + 128) - 128.
+    shifted = cv2.subtract(cv2.multiply(_levels(grain, ego), grain.weight, dtype=cv2.CV_32F), grain.bias_less_128,
+                           dtype=cv2.CV_8U)
+    band = rgb[grain.row0:]  # a view: the pass writes into rgb
+    cv2.addWeighted(band, 1.0, cv2.cvtColor(shifted, cv2.COLOR_GRAY2RGB), 1.0, -128.0, dst=band)

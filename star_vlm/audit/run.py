@@ -1,8 +1,6 @@
 """`run_audit`: the pipeline on a simulated dataroot held against truth -> OUT/audit.json and OUT/*.png."""
 from __future__ import annotations
 
-import json
-import math
 from pathlib import Path
 
 import star_vlm
@@ -15,6 +13,7 @@ from star_vlm.audit.report import (
 from star_vlm.audit.truth import KIND_NAMES, truth_root
 from star_vlm.config import BenchConfig
 from star_vlm.errors import StarVLMError
+from star_vlm.jsonio import write_json
 
 AUDIT_FILE = "audit.json"
 NOTES = {
@@ -30,16 +29,6 @@ NOTES = {
                   "body (constant v and yaw rate over the radar-camera offset) to the camera time; noise = pipeline vs "
                   "true point at z = 0; z0 = true z vs z = 0; time_offset = static-world vs moved point",
 }
-
-
-def _json_number(value: float) -> float | None:
-    return None if isinstance(value, float) and not math.isfinite(value) else value
-
-
-def _write_json(path: Path, value: dict) -> None:
-    temp = path.with_name(f".{path.name}.tmp")
-    temp.write_text(json.dumps(value, indent=1, sort_keys=True, allow_nan=False) + "\n", encoding="utf-8")
-    temp.replace(path)
 
 
 def run_audit(dataroot: str | Path, version: str, out: str | Path, cfg: BenchConfig = BenchConfig()) -> dict:
@@ -77,11 +66,11 @@ def run_audit(dataroot: str | Path, version: str, out: str | Path, cfg: BenchCon
         "version": version,
         "config": cfg.model_dump(mode="json"),
         "filter_sweep_mode": mode,
-        "filter_sweep": [{k: _json_number(v) for k, v in row.items()} for row in sweep],
-        "metrics": {k: _json_number(v) for k, v in sorted(metrics.items())},
+        "filter_sweep": sweep,
+        "metrics": dict(sorted(metrics.items())),
         "notes": NOTES,
         "plots": plots,
         "skipped_samples": [{"sample_token": s.sample_token, "reason": s.reason} for s in data.skipped],
     }
-    _write_json(out / AUDIT_FILE, report)
+    write_json(out / AUDIT_FILE, report, indent=1)
     return report

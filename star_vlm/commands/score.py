@@ -18,6 +18,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
+    from star_vlm.jsonio import write_json
     import json
     from pathlib import Path
 
@@ -39,6 +40,6 @@ def main(args: argparse.Namespace) -> int:
     metrics["score"] = {"qa_files": args.qa, "predictions": args.pred, "split": args.split, "source": args.source}
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n", encoding="utf-8")
+    write_json(out / "metrics.json", metrics)
     print(json.dumps(metrics["label"]["all"], indent=2))
     return 0

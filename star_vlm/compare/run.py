@@ -6,7 +6,6 @@ figure per statistic, a frame from each side with its radar points), OUT/samples
 """
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 
@@ -18,19 +17,10 @@ from star_vlm.compare.report import write_report
 from star_vlm.compare.samples import DatasetSamples, collect_samples, load_samples
 from star_vlm.config import BenchConfig
 from star_vlm.errors import StarVLMError
+from star_vlm.jsonio import finite_or_none, write_json
 
 COMPARE_FILE = "compare.json"
 SAMPLES_FILES = {"sim": "samples_sim.npz", "real": "samples_real.npz"}
-
-
-def _clean(value):
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, dict):
-        return {k: _clean(v) for k, v in value.items()}
-    if isinstance(value, list):
-        return [_clean(v) for v in value]
-    return value
 
 
 def _side(flag: str, root: str | Path, version: str, cfg: BenchConfig, progress: bool) -> DatasetSamples:
@@ -98,10 +88,8 @@ def run_compare(sim: str | Path, out: str | Path, real: str | Path | None = None
             "nuscenes_reference": "published real-nuScenes figures (see 'match' for how close the definition is)",
         },
     }
-    result = _clean(result)
+    result = finite_or_none(result)
     if plots:
         result["report"] = write_report(result, sim_side, real_values, real_frame, out)
-    temp = out / f".{COMPARE_FILE}.tmp"
-    temp.write_text(json.dumps(result, indent=1, allow_nan=False) + "\n", encoding="utf-8")
-    temp.replace(out / COMPARE_FILE)
+    write_json(out / COMPARE_FILE, result, indent=1, sort_keys=False)
     return result

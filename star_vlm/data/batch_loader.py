@@ -43,6 +43,10 @@ class AnnotationIndex:
     velocity_global_mps: np.ndarray  # (T, 3) = nusc.box_velocity of every row
     attribute_motion: np.ndarray  # (T,) int8
 
+    def category_mask(self, prefixes: tuple[str, ...]) -> list[bool]:
+        """(T,) whether each row's category starts with one of the prefixes (cfg.anno.category_prefixes)."""
+        return [c.startswith(prefixes) for c in self.categories]
+
 
 def _floats(rows: list, key: str, width: int) -> np.ndarray:
     """(T, width) float array of one list-valued field of every table row."""
@@ -183,7 +187,7 @@ def load_batch(nusc: NuScenes, pairs: list[tuple[dict, dict]], cfg: BenchConfig,
     index = annotation_index(nusc) if index is None else index
     files, headers, root = _Files(nusc.dataroot), {}, nusc.dataroot
     cam_ch, radar_ch, k, stride = cfg.projection.camera_channel, cfg.radar.channel, cfg.frames.count, cfg.frames.stride
-    prefixes = tuple(cfg.anno.category_prefixes)
+    wanted = index.category_mask(tuple(cfg.anno.category_prefixes))
     kf, skipped, rejected = [], [], []
     pose_tokens: dict[str, int] = {}
     calib_tokens: dict[str, int] = {}
@@ -238,7 +242,7 @@ def load_batch(nusc: NuScenes, pairs: list[tuple[dict, dict]], cfg: BenchConfig,
                                                                       cfg.ego.source, can_files)
             if not _intrinsic_ok(nusc, cam, intrinsic_ok):
                 raise _Reject
-            rows = sorted((index.row[t] for t in sample["anns"] if index.categories[index.row[t]].startswith(prefixes)),
+            rows = sorted((r for r in map(index.row.__getitem__, sample["anns"]) if wanted[r]),
                           key=index.tokens.__getitem__)
         except (_Reject, KeyError):
             rejected.append((scene, sample))
@@ -283,13 +287,17 @@ def _decode(blobs: list, radar_filter: str) -> tuple[tuple[np.ndarray, np.ndarra
     empty = np.zeros(len(blobs), dtype=bool)
     points = np.empty((int(widths.sum()), len(RADAR_COLUMNS)))
     starts = np.concatenate([[0], np.cumsum(widths)])
-    for dtype in {layout[0] for _, layout in blobs}:  # normally one header layout for the whole export
-        members = [s for s, (_, layout) in enumerate(blobs) if layout[0] == dtype]
-        joined = b"".join(blobs[s][0][blobs[s][1][2]:blobs[s][1][2] + blobs[s][1][1] * dtype.itemsize] for s in members)
+    layouts = [layout for _, layout in blobs]
+    groups = [[s for s, layout in enumerate(layouts) if layout[0] == d] for d in {layout[0] for layout in layouts}]
+    for members in groups:  # normally a single header layout for the whole export
+        dtype = layouts[members[0]][0]
+        joined = b"".join(blobs[s][0][layouts[s][2]:layouts[s][2] + layouts[s][1] * dtype.itemsize] for s in members)
         rec = np.frombuffer(joined, dtype=dtype)
-        rows = np.concatenate([np.arange(starts[s], starts[s + 1]) for s in members])
+        target = points if len(groups) == 1 else np.empty((len(rec), len(RADAR_COLUMNS)))
         for c, name in enumerate(RADAR_COLUMNS):
-            points[rows, c] = rec[name]
+            target[:, c] = rec[name]
+        if len(groups) > 1:
+            points[np.concatenate([np.arange(starts[s], starts[s + 1]) for s in members])] = target
     first = points[starts[:-1][widths > 0]]
     empty[widths > 0] = np.isnan(first).any(axis=1)  # the nuScenes empty-sweep marker
     sweep = np.repeat(np.arange(len(blobs)), widths)

@@ -11,6 +11,7 @@ from tqdm import tqdm
 from star_vlm.evaluate.metrics import score
 from star_vlm.evaluate.records import QARecord, read_qa_files, select_split, write_predictions
 from star_vlm.models.inputs import prompt_batch
+from star_vlm.jsonio import write_json
 
 
 @torch.no_grad()
@@ -57,7 +58,7 @@ def evaluate(model_dir: str | Path, qa_files: Sequence[str | Path], out_dir: str
     metrics["eval"] = {"model": str(model_dir), "qa_files": [str(q) for q in qa_files], "split": split,
                        "source": source, "max_frames": frames, "max_pixels": pixels,
                        "max_new_tokens": max_new_tokens}
-    (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n", encoding="utf-8")
+    write_json(out / "metrics.json", metrics)
     return metrics
 
 

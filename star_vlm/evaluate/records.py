@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import Any, Sequence
 
 from star_vlm.errors import StarVLMError
+from star_vlm.jsonio import write_jsonl
 
 TASKS = ("motion", "radial_velocity", "ego_velocity")
 SOURCES = ("radar", "anno", "ego")
@@ -144,8 +145,7 @@ def read_predictions(path: str | Path) -> dict[str, str]:
 
 def write_predictions(path: str | Path, predictions: dict[str, str]) -> None:
     """Write {id: text} as `{"id", "prediction"}` JSONL, one line per id in the given order."""
-    lines = [json.dumps({"id": k, "prediction": v}, ensure_ascii=False) for k, v in predictions.items()]
-    Path(path).write_text("".join(line + "\n" for line in lines), encoding="utf-8")
+    write_jsonl(path, ({"id": k, "prediction": v} for k, v in predictions.items()), sort_keys=False)
 
 
 def read_truth(path: str | Path) -> dict[str, str | float]:

@@ -30,6 +30,7 @@ import numpy as np
 
 import star_vlm
 from star_vlm.errors import StarVLMError
+from star_vlm.jsonio import write_json, write_jsonl
 from star_vlm.evaluate.tadbench import MOTION_PHRASES
 
 VQA_QUESTION = ("What best describes the motion of the vehicle in this video segment? Respond with exactly one full "
@@ -302,6 +303,6 @@ def write_tad(build: TADBuild, out: str | Path) -> dict[str, Path]:
     paths = {"vqa": out / "tad_vqa.jsonl", "mcq": out / "tad_mcq.jsonl", "summary": out / "tad_summary.json"}
     for kind in ("vqa", "mcq"):
         rows = getattr(build, kind)
-        paths[kind].write_text("".join(json.dumps(r, sort_keys=True) + "\n" for r in rows), encoding="utf-8")
-    paths["summary"].write_text(json.dumps(build.summary, indent=2, sort_keys=True) + "\n", encoding="utf-8")
+        write_jsonl(paths[kind], rows)
+    write_json(paths["summary"], build.summary)
     return paths

@@ -8,6 +8,7 @@ import torch
 from transformers import Qwen2_5_VLForConditionalGeneration, Qwen3VLForConditionalGeneration
 
 from star_vlm.errors import StarVLMError
+from star_vlm.jsonio import write_json
 from star_vlm.models.processor import load_processor
 from typedyaml import StrictModel
 
@@ -79,5 +80,5 @@ def save_model(model, processor, out_dir: str | Path, meta: dict) -> Path:
         model = model.merge_and_unload()
     model.save_pretrained(out)
     processor.save_pretrained(out)
-    (out / "star_vlm_meta.json").write_text(json.dumps(meta, indent=2, sort_keys=True) + "\n", encoding="utf-8")
+    write_json(out / "star_vlm_meta.json", meta)
     return out

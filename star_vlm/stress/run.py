@@ -7,8 +7,6 @@ Output: OUT/stress.json, OUT/stress.md (table), OUT/<parameter>.png (curves), OU
 """
 from __future__ import annotations
 
-import json
-import math
 import sys
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
@@ -18,6 +16,7 @@ from tqdm import tqdm
 
 import star_vlm
 from star_vlm.errors import StarVLMError
+from star_vlm.jsonio import finite_or_none, write_json
 from star_vlm.stress.config import StressConfig
 from star_vlm.stress.parameters import SweepParameter
 
@@ -99,16 +98,6 @@ def _check_out(out: Path) -> None:
         raise StarVLMError(f"{out}: not empty and not an earlier stress run (no {STRESS_FILE}); choose another --out")
 
 
-def _clean(value):
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, dict):
-        return {k: _clean(v) for k, v in value.items()}
-    if isinstance(value, list):
-        return [_clean(v) for v in value]
-    return value
-
-
 def run_stress(cfg: StressConfig, parameter: SweepParameter, out: str | Path, progress: bool = True) -> dict:
     """Run the sweep; write OUT/stress.json, OUT/stress.md and the curve plot; return the result."""
     from star_vlm.stress.plots import plot_sweep
@@ -137,7 +126,7 @@ def run_stress(cfg: StressConfig, parameter: SweepParameter, out: str | Path, pr
                            disable=not progress, file=sys.stderr, dynamic_ncols=True):
             rows.append(future.result())
     rows.sort(key=lambda r: r["index"])
-    result = _clean({
+    result = finite_or_none({
         "schema_version": star_vlm.SCHEMA_VERSION, "star_vlm_version": star_vlm.__version__,
         "parameter": {"name": parameter.name, "unit": parameter.unit, "side": parameter.side, "key": parameter.key,
                       "description": parameter.description},
@@ -147,7 +136,5 @@ def run_stress(cfg: StressConfig, parameter: SweepParameter, out: str | Path, pr
     })
     result["plot"] = plot_sweep(result, out / f"{parameter.name}.png")
     (out / TABLE_FILE).write_text(markdown_table(result), encoding="utf-8")
-    temp = out / f".{STRESS_FILE}.tmp"
-    temp.write_text(json.dumps(result, indent=1, allow_nan=False) + "\n", encoding="utf-8")
-    temp.replace(out / STRESS_FILE)
+    write_json(out / STRESS_FILE, result, indent=1, sort_keys=False)
     return result

@@ -1,0 +1,41 @@
+"""Atomic JSON / JSONL writers for every star_vlm output: temp file in the same directory, then os.replace, so an
+interrupted run never leaves a half-written file. Non-finite floats become null (JSON has no NaN)."""
+from __future__ import annotations
+
+import json
+import math
+import os
+from pathlib import Path
+from typing import Any, Iterable
+
+
+def finite_or_none(value: Any) -> Any:
+    """`value` with every non-finite float (nested in dicts / lists / tuples) replaced by None."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: finite_or_none(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [finite_or_none(v) for v in value]
+    return value
+
+
+def write_text_atomic(path: str | Path, text: str) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    temp = path.with_name(path.name + ".tmp")
+    temp.write_text(text, encoding="utf-8")
+    os.replace(temp, path)
+    return path
+
+
+def write_json(path: str | Path, value: Any, indent: int | None = 2, sort_keys: bool = True) -> Path:
+    """Write `value` as JSON (non-finite floats as null) atomically."""
+    text = json.dumps(finite_or_none(value), indent=indent, sort_keys=sort_keys, allow_nan=False, ensure_ascii=False)
+    return write_text_atomic(path, text + "\n")
+
+
+def write_jsonl(path: str | Path, rows: Iterable[Any], sort_keys: bool = True) -> Path:
+    """One JSON object per line, atomically."""
+    lines = (json.dumps(finite_or_none(r), sort_keys=sort_keys, allow_nan=False, ensure_ascii=False) for r in rows)
+    return write_text_atomic(path, "".join(line + "\n" for line in lines))
