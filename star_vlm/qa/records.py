@@ -5,10 +5,8 @@ the keyframe, carries the marker, one marked copy per queried point (shared by i
 """
 from __future__ import annotations
 
-import json
 import os
 from collections import Counter
-from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
@@ -19,40 +17,10 @@ from star_vlm.labels import MOVING, UNKNOWN
 from star_vlm.pipeline import AnnoQueries, RadarQueries
 from star_vlm.qa.focal import working_intrinsic, working_pixels
 from star_vlm.qa.images import ImageStore
+from star_vlm.qa.schema import QARecord
 from star_vlm.qa.templates import answer, question, round_velocity
 
 QA_FILES = {"radar": "qa_radar.jsonl", "anno": "qa_anno.jsonl", "ego": "qa_ego.jsonl"}
-
-
-@dataclass(frozen=True)
-class QARecord:
-    id: str
-    task: str
-    source: str
-    split: str
-    label: str | float
-    pixel: tuple[int, int] | None
-    distance_m: float | None
-    messages: tuple[dict, ...]
-    images: tuple[str, ...]
-    scene_token: str
-    scene_name: str
-    sample_token: str
-    camera_token: str
-    radar_token: str
-    point_index: int
-    instance_token: str
-    focal_scale: float
-    intrinsic_px: tuple[float, float, float, float]  # fx, fy, cx, cy at the working resolution
-    frame_timestamps_us: tuple[int, ...]  # capture time of each image, oldest first
-    clean_image: str  # the keyframe at the working resolution without the marker
-
-    def to_json(self) -> str:
-        data = asdict(self)
-        data["pixel"] = list(self.pixel) if self.pixel is not None else None
-        data["messages"], data["images"] = list(self.messages), list(self.images)
-        data["intrinsic_px"], data["frame_timestamps_us"] = list(self.intrinsic_px), list(self.frame_timestamps_us)
-        return json.dumps(data, sort_keys=True, ensure_ascii=False)
 
 
 class KeyframeQA:
@@ -75,16 +43,17 @@ class KeyframeQA:
              distance_m: float | None, keyframe_image: str, radar_token: str = "", point_index: int = -1,
              instance_token: str = "") -> QARecord:
         images = self.history + (keyframe_image,)
-        prompt = "<image>" * len(images) + question(task, pixel, self.cfg.prompt.pixel_reference)
+        root = self.images.out_dir
         r = self.record
         return QARecord(
-            id=rid, task=task, source=source, split=self.split, label=label, pixel=pixel,
+            id=rid, task=task, source=source, split=self.split, label=label,
+            question="<image>" * len(images) + question(task, pixel, self.cfg.prompt.pixel_reference),
+            answer=answer(task, label), images=tuple(str(root / p) for p in images), pixel=pixel,
             distance_m=None if distance_m is None else round(float(distance_m), 3),
-            messages=({"role": "user", "content": prompt}, {"role": "assistant", "content": answer(task, label)}),
-            images=images, scene_token=r.scene_token, scene_name=r.scene_name, sample_token=r.sample_token,
-            camera_token=r.camera.token, radar_token=radar_token, point_index=point_index,
-            instance_token=instance_token, focal_scale=self.fmap.scale, intrinsic_px=self.intrinsic_px,
-            frame_timestamps_us=self.frame_timestamps_us, clean_image=self.images.plain(self.record.camera),
+            scene_token=r.scene_token, sample_token=r.sample_token, camera_token=r.camera.token,
+            radar_token=radar_token, point_index=point_index, instance_token=instance_token,
+            scene_name=r.scene_name, focal_scale=self.fmap.scale, intrinsic_px=self.intrinsic_px,
+            frame_timestamps_us=self.frame_timestamps_us, clean_image=str(root / self.images.plain(self.record.camera)),
         )
 
     def radar(self, q: RadarQueries, counts: Counter) -> list[QARecord]:
@@ -156,7 +125,7 @@ class JsonlWriter:
 
     def write(self, records: list[QARecord]) -> None:
         for rec in records:
-            self._files[rec.source].write(rec.to_json() + "\n")
+            self._files[rec.source].write(rec.to_json(self.out_dir) + "\n")
             self.counts[f"{rec.source}/{rec.task}/{rec.split}"] += 1
 
     def commit(self) -> None:
