@@ -2,9 +2,10 @@
 
 Measured in one run on the same export (repeats interleaved, best of each):
   devkit          nusc.explorer.map_pointcloud_to_image(radar, camera) per keyframe (pcd read + projection only)
-  pipeline        batched: annotation_index + load_batch (tables, pcds, poses, boxes, velocities) + one projection,
-                  one occlusion k-d tree and one label pass over all keyframes (radar, anno, ego)
-  compute         the batched steps without loading (batch loaded beforehand)
+  pipeline        batched: annotation_index + iter_batches (tables, pcds, poses, boxes, velocities; --batch-size
+                  keyframes per batch) + per batch one projection, one occlusion neighbour search and one label
+                  pass (radar, anno, ego)
+  compute         the batched steps without loading (batches loaded beforehand)
   per_keyframe    the reference path: load_keyframe + radar_queries + anno_queries + ego_label, keyframe by keyframe
   per_keyframe_compute   the same without load_keyframe
   qa              QA records + images (focal resize, markers, JPEG) written to a temporary directory
@@ -27,11 +28,17 @@ from collections import Counter
 from pathlib import Path
 
 from star_vlm.config import DEFAULT_CONFIG, load_bench_config
-from star_vlm.data.batch_loader import annotation_index, load_batch
-from star_vlm.data.loader import ordered_samples, load_keyframe
+from star_vlm.data.batch_loader import annotation_index, iter_batches, load_batch
+from star_vlm.data.loader import load_keyframe, ordered_samples
 from star_vlm.data.tables import open_nuscenes
-from star_vlm.pipeline import (anno_queries, anno_queries_batch, ego_label, ego_labels_batch, radar_queries,
-                               radar_queries_batch)
+from star_vlm.pipeline import (
+    anno_queries,
+    anno_queries_batch,
+    ego_label,
+    ego_labels_batch,
+    radar_queries,
+    radar_queries_batch,
+)
 from star_vlm.qa.images import ImageStore
 from star_vlm.qa.records import JsonlWriter, KeyframeQA
 
@@ -62,6 +69,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--scenes", type=int, default=1)
     parser.add_argument("--seconds", type=float, default=10.0)
     parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--batch-size", type=int, default=48, help="keyframes per batch (iter_batches)")
     parser.add_argument("--out", type=Path, help="also write the result as JSON here")
     args = parser.parse_args(argv)
     cfg = load_bench_config(args.config, ["frames.at_scene_start=repeat"])
@@ -97,13 +105,18 @@ def main(argv: list[str] | None = None) -> int:
             return radar_queries_batch(batch, cfg), anno_queries_batch(batch, cfg), ego_labels_batch(batch)
 
         def pipeline():
-            batch, skipped = load_batch(nusc, pairs, cfg, annotation_index(nusc))
-            compute_batch(batch)
-            if skipped or len(batch) != n:
-                raise SystemExit(f"load_batch skipped {len(skipped)} samples: {skipped[:1]}")
+            used = 0
+            for batch, skipped in iter_batches(nusc, pairs, cfg, args.batch_size):
+                compute_batch(batch)
+                used += len(batch)
+                if skipped:
+                    raise SystemExit(f"load_batch skipped {len(skipped)} samples: {skipped[:1]}")
+            if used != n:
+                raise SystemExit(f"batches held {used} of {n} keyframes")
 
         index = annotation_index(nusc)
-        batch, _ = load_batch(nusc, pairs, cfg, index)
+        batches = [b for b, _ in iter_batches(nusc, pairs, cfg, args.batch_size, index)]
+        batch, _ = load_batch(nusc, pairs, cfg, index)  # all keyframes at once, for the stage timings
 
         def qa():
             with tempfile.TemporaryDirectory() as out:
@@ -115,12 +128,12 @@ def main(argv: list[str] | None = None) -> int:
                 writer.commit()
 
         t = best_of(args.repeats, {
-            "devkit": devkit, "pipeline": pipeline, "compute": lambda: compute_batch(batch),
+            "devkit": devkit, "pipeline": pipeline, "compute": lambda: [compute_batch(b) for b in batches],
             "per_keyframe": per_keyframe, "per_keyframe_compute": per_keyframe_compute,
             "stage_annotation_index": lambda: annotation_index(nusc),
-            "stage_load_batch": lambda: load_batch(nusc, pairs, cfg, index),
-            "stage_radar_queries_batch": lambda: radar_queries_batch(batch, cfg),
-            "stage_anno_queries_batch": lambda: anno_queries_batch(batch, cfg),
+            "stage_load_all_at_once": lambda: load_batch(nusc, pairs, cfg, index),
+            "stage_radar_queries_all_at_once": lambda: radar_queries_batch(batch, cfg),
+            "stage_anno_queries_all_at_once": lambda: anno_queries_batch(batch, cfg),
         })
         t.update(best_of(1, {"qa": qa}))
         points = sum(len(sw.points) for rec in records for sw in rec.sweeps)
@@ -131,6 +144,7 @@ def main(argv: list[str] | None = None) -> int:
         "radar_points_read": points,
         "keyframes_per_s": {k: n / v for k, v in t.items()},
         "ratio_vs_devkit": {k: t["devkit"] / v for k, v in t.items() if k != "devkit"},
+        "batch_size": args.batch_size,
         "stage_ms": {k.removeprefix("stage_"): 1e3 * v for k, v in stages.items()},
         "goal_ratio": 20.0,
         "config": cfg.model_dump(mode="json"),

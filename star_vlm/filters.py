@@ -61,24 +61,43 @@ def iou_keep_mask(boxes_xyxy: np.ndarray, distance_m: np.ndarray, iou_threshold:
     return keep
 
 
+def _candidate_pairs(uv_px: np.ndarray, group: np.ndarray, reach_px: float) -> tuple[np.ndarray, np.ndarray]:
+    """(i, j) index pairs, i != j, of every two points of the same group with |du| <= reach and |dv| <= reach
+    (a superset of the pairs within reach): sort and sweep along u with the groups laid side by side."""
+    span = np.ptp(uv_px[:, 0]) + 2.0 * reach_px + 1.0
+    key = uv_px[:, 0] + group * span  # group g occupies [g * span, g * span + ptp]: never within reach of another
+    order = np.argsort(key, kind="stable")
+    key, v = key[order], uv_px[order, 1]
+    n = len(key)
+    active = np.arange(n - 1)
+    found = []
+    step = 1
+    while len(active):  # step k: each point against the k-th next one along u, while any is still within reach
+        active = active[active + step < n]
+        active = active[key[active + step] - key[active] <= reach_px]
+        found.append(active[np.abs(v[active + step] - v[active]) <= reach_px])
+        found.append(found[-1] + step)
+        step += 1
+    i, j = np.concatenate(found[0::2] + [np.zeros(0, np.int64)]), np.concatenate(found[1::2] + [np.zeros(0, np.int64)])
+    return order[i], order[j]
+
+
 def occlusion_keep_mask_batch(uv_px: np.ndarray, depth_m: np.ndarray, group: np.ndarray, radius_px: float = 30.0,
                               depth_margin_m: float = 0.3, mode: str = "nearest") -> np.ndarray:
-    """`occlusion_keep_mask` of many keyframes in one k-d tree: (N,) bool, group (N,) the keyframe of each point.
+    """`occlusion_keep_mask` of many keyframes at once: (N,) bool, group (N,) the keyframe of each point.
 
-    The keyframes sit side by side along u, more than the radius apart, in one tree that proposes the candidate
-    pairs; their distances are then recomputed from the unshifted pixels, so the shift never rounds a verdict.
-    "nearest" looks only at pairs within the radius: a nearest neighbour farther away never occludes.
+    Candidate neighbours come from one sort-and-sweep along u over all keyframes side by side (about twice as fast
+    as one k-d tree here: radar points are few per image and spread along u); their distances are then computed
+    from the pixels themselves, so the side-by-side shift never rounds a verdict. "nearest" looks only at pairs
+    within the radius (a nearest neighbour farther away never occludes); an exact tie between equally near
+    neighbours counts any of them.
     """
     if mode not in ("nearest", "any", "off"):
         raise ValueError(f"occlusion mode '{mode}' unknown; valid: nearest, any, off")
     n = len(depth_m)
     if mode == "off" or n < 2:
         return np.ones(n, dtype=bool)
-    span = np.ptp(uv_px[:, 0]) + 2.0 * radius_px + 1.0
-    shifted = np.column_stack([uv_px[:, 0] + group * span, uv_px[:, 1]])  # keyframes side by side along u
-    tree = cKDTree(shifted, balanced_tree=False, compact_nodes=False)  # quicker to build; same pairs
-    pairs = tree.query_pairs(radius_px * (1 + 1e-9) + 1e-9, output_type="ndarray")  # candidates
-    i, j = pairs[:, 0], pairs[:, 1]
+    i, j = _candidate_pairs(uv_px, np.asarray(group), radius_px * (1 + 1e-9) + 1e-9)
     du, dv = uv_px[:, 0][i] - uv_px[:, 0][j], uv_px[:, 1][i] - uv_px[:, 1][j]
     dist = np.sqrt(du * du + dv * dv)  # exact, from the unshifted pixels
     within = dist <= radius_px
@@ -90,7 +109,7 @@ def occlusion_keep_mask_batch(uv_px: np.ndarray, depth_m: np.ndarray, group: np.
         return ~occluded
     nearest = np.full(n, np.inf)
     np.minimum.at(nearest, src, dist)
-    occluded[src[closer & (dist == nearest[src])]] = True  # an exact tie: any of the equally near neighbours
+    occluded[src[closer & (dist == nearest[src])]] = True
     return ~occluded
 
 

@@ -14,7 +14,12 @@ import numpy as np
 from star_vlm.config import BenchConfig
 from star_vlm.data.batch import KeyframeBatch
 from star_vlm.data.records import KeyframeRecord
-from star_vlm.filters import iou_keep_mask, iou_keep_mask_batch, occlusion_keep_mask, occlusion_keep_mask_batch
+from star_vlm.filters import (
+    iou_keep_mask,
+    iou_keep_mask_batch,
+    occlusion_keep_mask,
+    occlusion_keep_mask_batch,
+)
 from star_vlm.labels import (
     RadarLabels,
     anno_motion,
@@ -128,7 +133,7 @@ def radar_queries_batch(batch: KeyframeBatch, cfg: BenchConfig) -> RadarQueriesB
     kf = batch.sweep_keyframe[batch.point_sweep]
     uv, depth, inside = project_batch(batch.points[:, :3], batch.camera_from_radar[batch.point_sweep],
                                       batch.intrinsic[kf], batch.image_size_px[kf], cfg.projection.min_depth_m,
-                                      cfg.projection.border_px)
+                                  cfg.projection.border_px)
     kf = kf[inside]
     projected = ProjectedRadar(uv[inside], depth[inside], batch.points[inside], batch.pcd_row[inside],
                                batch.sweep_index[batch.point_sweep[inside]])
@@ -159,8 +164,8 @@ def anno_queries_batch(batch: KeyframeBatch, cfg: BenchConfig) -> AnnoQueriesBat
     corners = box_corners_m(batch.ann_center_global_m, batch.ann_size_wlh_m, batch.ann_rotation_global)
     xyxy, valid = project_boxes_batch(corners, cam_from_global, intrinsic, size)
     query = query_points_global_m(batch.ann_center_global_m, batch.ann_size_wlh_m, cfg.anno.query_height_m)
-    uv, depth, inside = project_batch(query, cam_from_global, intrinsic, size, cfg.projection.min_depth_m,
-                                      cfg.projection.border_px)
+    uv, _, inside = project_batch(query, cam_from_global, intrinsic, size, cfg.projection.min_depth_m,
+                                  cfg.projection.border_px)
     cam_position = batch.camera_position_global_m[kf]
     distance = np.linalg.norm(query - cam_position, axis=1)
     iou_kept = np.zeros(len(distance), dtype=bool)

@@ -98,7 +98,7 @@ def box_corners_m(center_m: np.ndarray, size_wlh_m: np.ndarray, rotation: np.nda
                       [-1, 1, 1], [-1, -1, 1], [-1, -1, -1], [-1, 1, -1]], dtype=float)  # (8, 3)
     half_lwh = 0.5 * size_wlh_m[:, [1, 0, 2]]  # (M, 3)
     local = signs[None, :, :] * half_lwh[:, None, :]  # (M, 8, 3)
-    return local @ rotation.transpose(0, 2, 1) + center_m[:, None, :]
+    return np.einsum("mij,mkj->mki", rotation, local) + center_m[:, None, :]
 
 
 def project_boxes(corners_global_m: np.ndarray, camera: CameraFrame, near_m: float = 0.1) -> tuple[np.ndarray, np.ndarray]:
@@ -169,15 +169,16 @@ def project_batch(points_m: np.ndarray, camera_from_sensor_m: np.ndarray, intrin
 def project_boxes_batch(corners_global_m: np.ndarray, camera_from_global_m: np.ndarray, intrinsic: np.ndarray,
                         image_size_px: np.ndarray, near_m: float = 0.1) -> tuple[np.ndarray, np.ndarray]:
     """`project_boxes` with one camera per box: corners (M, 8, 3), camera_from_global_m (M, 4, 4), intrinsic
-    (M, 3, 3), image_size_px (M, 2) -> (xyxy (M, 4), valid (M,))."""
-    cam = corners_global_m @ camera_from_global_m[:, :3, :3].transpose(0, 2, 1) + camera_from_global_m[:, None, :3, 3]
-    front = cam[..., 2] > near_m  # (M, 8)
-    uvw = cam @ intrinsic.transpose(0, 2, 1)
+    (M, 3, 3), image_size_px (M, 2) -> (xyxy (M, 4), valid (M,)). Corners run along the last axis (M, 3, 8) so the
+    min / max over them are contiguous reductions."""
+    cam = camera_from_global_m[:, :3, :3] @ corners_global_m.transpose(0, 2, 1) + camera_from_global_m[:, :3, 3:4]
+    front = cam[:, 2] > near_m  # (M, 8)
+    uvw = intrinsic @ cam  # (M, 3, 8)
     with np.errstate(divide="ignore", invalid="ignore"):
-        uv = uvw[..., :2] / uvw[..., 2:3]  # (M, 8, 2)
-    lo = np.where(front[..., None], uv, np.inf).min(axis=1)
-    hi = np.where(front[..., None], uv, -np.inf).max(axis=1)
-    lo, hi = np.clip(lo, 0, image_size_px), np.clip(hi, 0, image_size_px)
-    xyxy = np.concatenate([lo, hi], axis=1).reshape(-1, 4)
+        u, v = uvw[:, 0] / uvw[:, 2], uvw[:, 1] / uvw[:, 2]
+    xyxy = np.stack([np.where(front, u, np.inf).min(axis=1), np.where(front, v, np.inf).min(axis=1),
+                     np.where(front, u, -np.inf).max(axis=1), np.where(front, v, -np.inf).max(axis=1)], axis=1)
+    xyxy = np.clip(xyxy, 0, np.tile(image_size_px, 2)).reshape(-1, 4)
     valid = front.any(axis=1) & (xyxy[:, 2] > xyxy[:, 0]) & (xyxy[:, 3] > xyxy[:, 1])
-    return np.where(valid[:, None], xyxy, 0.0), valid
+    xyxy[~valid] = 0.0
+    return xyxy, valid

@@ -27,6 +27,7 @@ class CameraConstants:
     marking_rgb: np.ndarray  # (H, W, 3) uint8: hazed lane paint wherever the ground is
     noise_tile: np.ndarray | None  # (H + margin, W + margin, 3) uint8 noise around noise_offset_dn, None if sigma = 0
     noise_offset_dn: int  # mean of the noise tile, taken off when the tile is added
+    ground_row0: int  # first image row with ground in it (H if none): road and markings lie below it
 
 
 def _image(rgb: np.ndarray) -> np.ndarray:
@@ -78,4 +79,5 @@ def camera_constants(camera: CameraConfig) -> CameraConstants:
         marking_rgb=_image(ground_rgb(MARKING_ALBEDO, range_m, render)),
         noise_tile=tile,
         noise_offset_dn=offset,
+        ground_row0=int(np.argmax(ground_inv32.max(axis=1) > 0)) if (ground_inv32 > 0).any() else h,
     )

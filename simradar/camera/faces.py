@@ -92,7 +92,8 @@ class BoxFaceGeometry:
 
     @staticmethod
     def concatenate(parts: "list[BoxFaceGeometry]") -> "BoxFaceGeometry":
-        return BoxFaceGeometry(*(np.concatenate([getattr(p, f) for p in parts]) for f in BoxFaceGeometry.__dataclass_fields__))
+        fields = BoxFaceGeometry.__dataclass_fields__
+        return BoxFaceGeometry(*(np.concatenate([getattr(p, f) for p in parts]) for f in fields))
 
 
 def _face_normals_global(yaw_rad: np.ndarray) -> np.ndarray:

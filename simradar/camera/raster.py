@@ -21,7 +21,7 @@ SHIFT_BITS = 2  # sub-pixel bits of the polygon vertices handed to OpenCV
 _SCALE = float(1 << SHIFT_BITS)
 MAX_VERTICES = 6  # a quad clipped by one plane has at most 5; polygons are padded by repeating their last vertex
 MIN_AREA_PX2 = 0.25  # faces that project smaller than this cover no pixel centre reliably and are skipped
-SMALL_RECT_PX2 = 400  # faces whose rectangle is at most this are rasterised together in one vectorised pass
+SMALL_AREA_PX2 = 800  # faces that cover at most this are rasterised together in one vectorised pass
 
 
 @dataclass(frozen=True)
@@ -35,6 +35,7 @@ class FacePolygons:
     inverse_depth_coef: np.ndarray  # (R, 3) a, b, c with 1 / z = a u + b v + c
     body_uv: np.ndarray  # (R, MAX_VERTICES, 2) float pixels, convex, padded by repeating the last vertex
     clipped: np.ndarray  # (R,) bool: the face crossed the near plane (its polygons may have 5 vertices)
+    area_px2: np.ndarray  # (R,) area of the projected polygon
     detailed: np.ndarray  # (G,) indices into the R faces that carry details
     details_uv: np.ndarray  # (G, MAX_DETAILS, MAX_VERTICES, 2) detail polygons on those faces, same convention
     detail_code: np.ndarray  # (G, MAX_DETAILS) colour code of each detail polygon, 0 = none
@@ -106,6 +107,7 @@ def face_polygons(faces: VisibleFaces, intrinsic: np.ndarray, size_px: tuple[int
         inverse_depth_coef=plane_inverse_depth(faces.normal_camera[keep], faces.offset_camera_m[keep], intrinsic),
         body_uv=body[keep],
         clipped=~in_front[keep],
+        area_px2=area[keep],
         detailed=detailed,
         details_uv=details,
         detail_code=codes,
@@ -131,8 +133,7 @@ def rasterise(
     """
     if not all(b.flags.c_contiguous for b in (inverse_depth, rgb, instance)):
         raise ValueError("rasterise needs C-contiguous inverse_depth, rgb and instance buffers")
-    r = polygons.rect_px
-    small = ~polygons.clipped & ((r[:, 2] - r[:, 0]) * (r[:, 3] - r[:, 1]) <= SMALL_RECT_PX2)
+    small = ~polygons.clipped & (polygons.area_px2 <= SMALL_AREA_PX2)  # thin far slivers too, whatever their rectangle
     detail_row = np.full(len(polygons), -1)
     detail_row[polygons.detailed] = np.arange(len(polygons.detailed))
     _fill_each(polygons, np.flatnonzero(~small), detail_row, colour_rgb, instance_value, inverse_depth, rgb, instance,
@@ -144,9 +145,10 @@ def _fill_each(polygons, idx, detail_row, colour_rgb, instance_value, inverse_de
     """One face at a time over its rectangle, masked by its polygon drawn with OpenCV."""
     origin = polygons.rect_px[idx, None, :2].astype(float)
     bodies = np.round((polygons.body_uv[idx] - origin) * _SCALE).astype(np.int32)
-    rows = detail_row[idx]
-    details = np.round((polygons.details_uv[np.maximum(rows, 0)] - origin[:, None]) * _SCALE).astype(np.int32)
-    codes = polygons.detail_code[np.maximum(rows, 0)]
+    rows = detail_row[idx]  # -1 (no details) picks the zero row appended below
+    details_uv = np.concatenate([polygons.details_uv, np.zeros((1, MAX_DETAILS, MAX_VERTICES, 2))])
+    details = np.round((details_uv[rows] - origin[:, None]) * _SCALE).astype(np.int32)
+    codes = np.concatenate([polygons.detail_code, np.zeros((1, MAX_DETAILS), int)])[rows]
     coefs = polygons.inverse_depth_coef[idx].astype(np.float32)
     colours = colour_rgb[idx].tolist()
     values = instance_value[idx].tolist()

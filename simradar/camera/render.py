@@ -68,11 +68,14 @@ def render_frame(
     noise_dy, noise_dx = rng.integers(0, 1 + np.subtract(const.noise_tile.shape[:2], size[::-1])) if (
         const.noise_tile is not None) else (0, 0)
 
-    # 1. Background and road.
+    # 1. Background and road (drawn in the rows that have ground: the camera matrix shifted to that band).
     rgb = const.background_rgb.copy()
-    cv2.copyTo(const.asphalt_rgb, road_mask(snapshot.road, to_camera, k, size, render.near_plane_m), rgb)
-    markings = marking_mask(snapshot.road, to_camera, k, size, render.near_plane_m, render.marking_range_m)
-    cv2.copyTo(const.marking_rgb, markings, rgb)
+    row0 = const.ground_row0
+    band, band_size, band_k = rgb[row0:], (size[0], size[1] - row0), k - np.array([[0, 0, 0], [0, 0, row0], [0, 0, 0]])
+    road = road_mask(snapshot.road, to_camera, band_k, band_size, render.near_plane_m)
+    cv2.copyTo(const.asphalt_rgb[row0:], road, band)
+    markings = marking_mask(snapshot.road, to_camera, band_k, band_size, render.near_plane_m, render.marking_range_m)
+    cv2.copyTo(const.marking_rgb[row0:], markings, band)
     add_ground_grain(rgb, snapshot.ego, camera)
 
     # 2. Boxes through the z-buffer (inverse depth: nearer is larger; the ground's is the start).

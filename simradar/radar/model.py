@@ -1,10 +1,11 @@
 """The analytic ARS 408-21 style radar: one `WorldSnapshot` in, one `RadarSweep` (pcd fields + exact truth) out.
 
 Steps (global frame unless named): 1. sensor pose and velocity from the ego and the mount; 2. scatterers on
-vehicles and scenery; 3. FOV zones in the radar frame; 4. BEV line of sight: hidden vehicle points may return
-under the blocker (kind 4), hidden scenery is dropped; 5. exact Doppler; 6. radar equation + Swerling I;
-7. multipath ghosts of vehicle detections, false alarms; 8. the strongest `max_detections`; 9. noise,
-quantisation and ARS 408 fields, detections sorted by measured range, ids 0..N-1.
+vehicles and scenery (scenery boxes that cannot reach a FOV zone are culled first); 3. FOV zones in the radar
+frame; 4. BEV line of sight: hidden vehicle points may return under the blocker (kind 4), hidden scenery is
+dropped; 5. exact Doppler; 6. radar equation + Swerling I; 7. multipath ghosts of vehicle detections, false
+alarms; 8. the strongest `max_detections`; 9. noise, quantisation and ARS 408 fields, detections sorted by
+measured range, ids 0..N-1.
 """
 from __future__ import annotations
 

@@ -33,17 +33,27 @@ def hidden_by_vehicles(
     d = np.asarray(points_global_m, dtype=float)[:, :2] - s  # (M, 2) ray
     length = np.linalg.norm(d, axis=1, keepdims=True)
     d = d * np.maximum(length - _END_MARGIN_M, 0.0) / np.maximum(length, 1e-9)
-    corners = vehicles.corners_global_m[:, 4:8, :2]  # (V, 4, 2)
-    c = corners[None, :, :, :] - s  # (1, V, 4, 2) edge starts relative to the sensor
-    e = np.roll(corners, -1, axis=1)[None] - corners[None]  # (1, V, 4, 2) edge vectors
-    dd = d[:, None, None, :]  # (M, 1, 1, 2)
-    denom = _cross2(dd, e)  # (M, V, 4)
+    # 1. Candidate pairs: the ray passes within a vehicle's circumscribed circle (a ray that crosses a footprint
+    #    edge always does), its own vehicle excluded.
+    centre = np.asarray(vehicles.center_global_m, dtype=float)[:, :2] - s  # (V, 2)
+    radius2 = 0.25 * (vehicles.size_wlh_m[:, 0] ** 2 + vehicles.size_wlh_m[:, 1] ** 2)  # (V,)
+    along = np.clip((d @ centre.T) / np.maximum(np.einsum("md,md->m", d, d), 1e-18)[:, None], 0.0, 1.0)  # (M, V)
+    gap2 = (centre[None, :, 0] - along * d[:, None, 0]) ** 2 + (centre[None, :, 1] - along * d[:, None, 1]) ** 2
+    near = gap2 <= radius2[None, :] * (1.0 + 1e-9) + 1e-12
+    own = np.asarray(own_vehicle_index)
+    rows = np.flatnonzero(own >= 0)
+    near[rows, own[rows]] = False
+    pm, pv = np.nonzero(near)
+    # 2. Exact test on those pairs: the segment crosses one of the footprint's four edges.
+    corners = vehicles.corners_global_m[pv, 4:8, :2]  # (P, 4, 2)
+    c = corners - s  # edge starts relative to the sensor
+    e = np.roll(corners, -1, axis=1) - corners  # edge vectors
+    dd = d[pm, None, :]  # (P, 1, 2)
+    denom = _cross2(dd, e)  # (P, 4)
     with np.errstate(divide="ignore", invalid="ignore"):
         t = _cross2(c, e) / denom  # along the ray
         w = _cross2(c, dd) / denom  # along the edge
     crosses = (np.abs(denom) > 1e-12) & (t >= 0) & (t <= 1) & (w >= 0) & (w <= 1)
-    blocked = crosses.any(axis=2)  # (M, V)
-    own = np.asarray(own_vehicle_index)
-    rows = np.flatnonzero(own >= 0)
-    blocked[rows, own[rows]] = False
-    return blocked.any(axis=1)
+    hidden = np.zeros(m, dtype=bool)
+    hidden[pm[crosses.any(axis=1)]] = True
+    return hidden

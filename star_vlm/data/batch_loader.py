@@ -12,6 +12,7 @@ from __future__ import annotations
 import itertools
 import operator
 import os
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -170,7 +171,8 @@ def _pcd_layout(path: str, blob: bytes, cache: dict) -> tuple[np.dtype, int, int
 
 
 def load_batch(nusc: NuScenes, pairs: list[tuple[dict, dict]], cfg: BenchConfig,
-               index: AnnotationIndex | None = None) -> tuple[KeyframeBatch, list[SkippedSample]]:
+               index: AnnotationIndex | None = None,
+               _files: _Files | None = None) -> tuple[KeyframeBatch, list[SkippedSample]]:
     """The KeyframeBatch of the usable (scene, sample) pairs, in order, and the skipped ones with their reasons.
 
     Same content as `batch_from_records([load_keyframe(...) ...])`. With calibration perturbations active the
@@ -185,7 +187,7 @@ def load_batch(nusc: NuScenes, pairs: list[tuple[dict, dict]], cfg: BenchConfig,
                 skipped.append(SkippedSample(sample["token"], str(exc)))
         return batch_from_records(records), skipped
     index = annotation_index(nusc) if index is None else index
-    files, headers, root = _Files(nusc.dataroot), {}, nusc.dataroot
+    files, headers, root = _files or _Files(nusc.dataroot), {}, nusc.dataroot
     cam_ch, radar_ch, k, stride = cfg.projection.camera_channel, cfg.radar.channel, cfg.frames.count, cfg.frames.stride
     wanted = index.category_mask(tuple(cfg.anno.category_prefixes))
     kf, skipped, rejected = [], [], []
@@ -260,13 +262,30 @@ def load_batch(nusc: NuScenes, pairs: list[tuple[dict, dict]], cfg: BenchConfig,
     order = {p[1]["token"]: i for i, p in enumerate(pairs)}
     if len(bad):  # a NaN inside a cloud: those samples go through the reference loader, the rest is rebuilt
         bad_samples = {kf[sweeps[s][0]][1]["token"] for s in bad}
-        batch, _ = load_batch(nusc, [kf_[:2] for kf_ in kf if kf_[1]["token"] not in bad_samples], cfg, index)
+        batch, _ = load_batch(nusc, [kf_[:2] for kf_ in kf if kf_[1]["token"] not in bad_samples], cfg, index, files)
         for scene, sample, *_rest in kf:
             if sample["token"] in bad_samples:
                 _reference_reject(nusc, scene, sample, cfg, skipped)
+    elif not kf:
+        batch = batch_from_records([])
     else:
         batch = _assemble(nusc, kf, sweeps, decoded, anns, index, list(pose_tokens), list(calib_tokens))
     return batch, sorted(skipped, key=lambda s: order[s.sample_token])
+
+
+def iter_batches(nusc: NuScenes, pairs: list[tuple[dict, dict]], cfg: BenchConfig, size: int = 48,
+                 index: AnnotationIndex | None = None) -> Iterator[tuple[KeyframeBatch, list[SkippedSample]]]:
+    """`load_batch` over consecutive chunks of `size` pairs, sharing the annotation index and folder listings.
+
+    Chunks of a few dozen keyframes keep every array small enough to stay in cache: at 200 keyframes per batch
+    decoding and assembly cost about 2-3x more per keyframe than at 40 (measured on a sim export).
+    """
+    if size < 1:
+        raise ValueError(f"batch size must be >= 1, got {size}")
+    index = annotation_index(nusc) if index is None else index
+    files = _Files(nusc.dataroot)
+    for start in range(0, len(pairs), size):
+        yield load_batch(nusc, pairs[start:start + size], cfg, index, files)
 
 
 def _reference_reject(nusc: NuScenes, scene: dict, sample: dict, cfg: BenchConfig, skipped: list) -> None:
@@ -321,44 +340,41 @@ def _invert_rigid(m: np.ndarray) -> np.ndarray:
 def _assemble(nusc, kf, sweeps, decoded, anns, index, pose_list, calib_list) -> KeyframeBatch:
     poses = [get_record(nusc, "ego_pose", t, "a sample_data") for t in pose_list]
     calibs = [get_record(nusc, "calibrated_sensor", t, "a sample_data") for t in calib_list]
-    pose_m = transform_matrices(np.array([p["translation"] for p in poses], dtype=float).reshape(-1, 3),
-                                np.array([p["rotation"] for p in poses], dtype=float).reshape(-1, 4))
-    calib_m = transform_matrices(np.array([c["translation"] for c in calibs], dtype=float).reshape(-1, 3),
-                                 np.array([c["rotation"] for c in calibs], dtype=float).reshape(-1, 4))
-    cam_calib = np.array([r[3] for r in kf], dtype=np.int64)
-    cam_pose, prev_pose, next_pose = (np.array([r[i] for r in kf], dtype=np.int64) for i in (4, 6, 8))
-    intrinsic = np.array([calibs[c].get("camera_intrinsic") or np.full((3, 3), np.nan) for c in cam_calib],
-                         dtype=float).reshape(-1, 3, 3)
+    pose_m = transform_matrices(_floats(poses, "translation", 3), _floats(poses, "rotation", 4))
+    calib_m = transform_matrices(_floats(calibs, "translation", 3), _floats(calibs, "rotation", 4))
+    _, samples, cams, cam_calib, cam_pose, t_prev, prev_pose, t_next, next_pose, can = (list(c) for c in zip(*kf))
+    intrinsic = np.array([calibs[c]["camera_intrinsic"] for c in cam_calib], dtype=float).reshape(-1, 3, 3)
     ego_from_camera, global_from_ego = calib_m[cam_calib], pose_m[cam_pose]
     camera_from_global = _invert_rigid(ego_from_camera) @ _invert_rigid(global_from_ego)
     cam_offset = np.concatenate([ego_from_camera[:, :3, 3], np.ones((len(kf), 1))], axis=1)[..., None]  # (B, 4, 1)
-    dt_s = 1e-6 * (np.array([r[7] for r in kf], dtype=float) - np.array([r[5] for r in kf], dtype=float))
+    dt_s = 1e-6 * (np.array(t_next, dtype=float) - np.array(t_prev, dtype=float))
     first, last = pose_m[prev_pose], pose_m[next_pose]
     v_ego_global = (last[:, :3, 3] - first[:, :3, 3]) / dt_s[:, None]
     v_cam_global = ((last @ cam_offset)[:, :3, 0] - (first @ cam_offset)[:, :3, 0]) / dt_s[:, None]
     v_ego = (global_from_ego[:, :3, :3].transpose(0, 2, 1) @ v_ego_global[..., None])[..., 0]
-    can = [r[9] for r in kf]
     if any(v is not None for v in can):
         v_ego = np.array([v_ego[b] if v is None else v for b, v in enumerate(can)]).reshape(-1, 3)
-    sweep_kf = np.array([s[0] for s in sweeps], dtype=np.int64)
-    global_from_radar = pose_m[[s[4] for s in sweeps]] @ calib_m[[s[3] for s in sweeps]]
+    sweep_kf, sweep_index, sweep_tokens, sweep_calib, sweep_pose = (list(c) for c in zip(*sweeps)) if sweeps else [[]] * 5
+    global_from_radar = pose_m[sweep_pose] @ calib_m[sweep_calib]
+    sweep_kf = np.array(sweep_kf, dtype=np.int64)
     points, pcd_row, point_sweep = decoded
-    rows = np.array([r for rs in anns for r in rs], dtype=np.int64)
+    flat = [r for rs in anns for r in rs]
+    rows = np.array(flat, dtype=np.int64)
     return KeyframeBatch(
-        sample_tokens=tuple(r[1]["token"] for r in kf),
-        camera_tokens=tuple(r[2]["token"] for r in kf),
+        sample_tokens=tuple(s["token"] for s in samples),
+        camera_tokens=tuple(c["token"] for c in cams),
         intrinsic=intrinsic,
-        image_size_px=np.array([(r[2]["width"], r[2]["height"]) for r in kf], dtype=float).reshape(-1, 2),
+        image_size_px=np.array([(c["width"], c["height"]) for c in cams], dtype=float).reshape(-1, 2),
         camera_from_global=camera_from_global,
         camera_position_global_m=(global_from_ego @ cam_offset)[:, :3, 0],
         camera_velocity_global_mps=v_cam_global,
         ego_velocity_ego_mps=v_ego,
-        sweep_tokens=tuple(s[2] for s in sweeps),
+        sweep_tokens=tuple(sweep_tokens),
         sweep_keyframe=sweep_kf,
-        sweep_index=np.array([s[1] for s in sweeps], dtype=np.int64),
+        sweep_index=np.array(sweep_index, dtype=np.int64),
         camera_from_radar=(camera_from_global[sweep_kf] @ global_from_radar).reshape(-1, 4, 4),
         points=points, pcd_row=pcd_row.astype(np.int64), point_sweep=point_sweep.astype(np.int64),
-        ann_tokens=tuple(index.tokens[r] for r in rows),
+        ann_tokens=tuple(map(index.tokens.__getitem__, flat)),
         ann_keyframe=np.repeat(np.arange(len(anns)), [len(rs) for rs in anns]).astype(np.int64),
         ann_center_global_m=index.center_global_m[rows], ann_size_wlh_m=index.size_wlh_m[rows],
         ann_rotation_global=index.rotation_global[rows], ann_velocity_global_mps=index.velocity_global_mps[rows],
