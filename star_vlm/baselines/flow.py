@@ -3,12 +3,13 @@
 For a queried pixel in the last frame of a record, with the camera at height H over a flat ground and the
 intrinsics at the working resolution (camera frame x right, y down, z forward):
   1. ego forward travel D (m) between the frames: a ground pixel at row v (depth Z = fy H / (v - cy)) moves by
-     d = (v - cy) D / (Z + D) pixels under pure forward translation, so D = d Z / ((v - cy) - d);
+     d = (v - cy) D / (Z + D) pixels under pure forward translation, so D = d Z / ((v - cy) - d), taken over a
+     band of road 15-35 m ahead (a high percentile: co-moving traffic hides parts of it);
   2. depth Z (m) of the query: from its ground-contact row r (the first row below it that moves like the ground),
-     Z = fy H / (r - cy);
-  3. range rate: looming (the divergence of an affine flow fit around the pixel) gives the previous depth of a
-     fronto-parallel patch, Z_prev = Z / (1 - div / 2); with the pixel's previous position from the flow, the
-     ranges R = Z sqrt(1 + x^2 + y^2) of both frames give the radial velocity (R - R_prev) / dt;
+     Z = fy H / (r - cy), or from its own row if the point lies at a known height h, Z = fy (H - h) / (v - cy);
+  3. range rate: the same row's previous position (from the flow) gives the previous depth; near the horizon,
+     looming (the divergence of an affine flow fit around the pixel) does, Z_prev = Z / (1 - div / 2); with the
+     pixel's previous position, the ranges R = Z sqrt(1 + x^2 + y^2) of both frames give (R - R_prev) / dt;
   4. motion state: the point's velocity after removing the ego's (flow residual against a static point at depth
      Z, and the depth change against D) compared with a speed threshold.
 Yaw rate and pitch are ignored: that is part of what the baseline shows.
@@ -63,26 +64,29 @@ def ground_displacement_px(u_px: np.ndarray, v_px: np.ndarray, forward_m: float,
     return np.stack([du * ratio, dv * ratio], axis=-1)
 
 
-def estimate_ego_forward_m(flow_px: np.ndarray, geometry: FlowGeometry, min_rows_below_horizon: int = 45,
-                           band_fraction: float = 0.45) -> float:
-    """Forward travel (m) between the two frames from the vertical flow of the central road band just below the
-    horizon (rows cy + min_rows .. cy + band_fraction (H - cy): far enough for small displacements, near enough for
-    texture): D = d Z / (dv - d) per sample, median over samples."""
+def estimate_ego_forward_m(flow_px: np.ndarray, geometry: FlowGeometry, near_m: float = 15.0, far_m: float = 35.0,
+                           percentile: float = 90.0) -> float:
+    """Forward travel (m) between the two frames from the vertical flow of the ground band `near_m`..`far_m` ahead
+    (rows cy + fy H / far .. cy + fy H / near, 5-95 % of the width): D = d Z / ((v - cy) - d) per sample.
+
+    The `percentile` (not the median) of the samples: traffic moving with the ego and parts of the band hidden by
+    it show less flow than the static road, which is what moves fastest towards a camera driving forward.
+    """
     h, w = flow_px.shape[:2]
-    v0 = int(geometry.cy_px + min_rows_below_horizon)
-    v1 = int(geometry.cy_px + max(band_fraction * (h - geometry.cy_px), min_rows_below_horizon + 8))
-    rows = np.arange(v0, min(v1, h), 2)
-    cols = np.arange(int(0.4 * w), int(0.6 * w), 8)
+    g = geometry
+    v0, v1 = int(g.cy_px + g.fy_px * g.camera_height_m / far_m), int(g.cy_px + g.fy_px * g.camera_height_m / near_m)
+    rows = np.arange(max(v0, int(g.cy_px) + 1), min(v1, h))
+    cols = np.arange(int(0.05 * w), int(0.95 * w), 4)
     if len(rows) == 0 or len(cols) == 0:
         return 0.0
     vv, uu = np.meshgrid(rows, cols, indexing="ij")
-    dv = vv - geometry.cy_px
+    dv = vv - g.cy_px
     d = flow_px[vv, uu, 1]
-    depth_m = geometry.fy_px * geometry.camera_height_m / dv
+    depth_m = g.fy_px * g.camera_height_m / dv
     with np.errstate(divide="ignore", invalid="ignore"):
         forward = d * depth_m / (dv - d)
     forward = forward[np.isfinite(forward)]
-    return float(np.median(forward)) if len(forward) else 0.0
+    return float(np.percentile(forward, percentile)) if len(forward) else 0.0
 
 
 def _affine_flow(flow_px: np.ndarray, u: int, v: int, half: int) -> tuple[np.ndarray, float]:
@@ -123,22 +127,33 @@ def estimate_at_pixel(
     forward_m: float,
     dt_s: float,
     moving_threshold_mps: float = 2.0,
+    point_height_m: float = 0.0,
     fallback_depth_m: float = 40.0,
     patch_half_px: int = 7,
 ) -> FlowEstimate:
     """Depth, radial velocity and motion state at current-frame pixel (u, v) from the displacement field
-    (px, previous -> current) of two frames `dt_s` apart, the camera having moved `forward_m` in between."""
+    (px, previous -> current) of two frames `dt_s` apart, the camera having moved `forward_m` in between.
+
+    If a ground-contact row is found (the object stands on the road), depth comes from it and its change from
+    looming (the flow's divergence around the pixel). Otherwise the query is taken `point_height_m` above the road
+    (STAR-Bench radar queries lie at the radar's mounting height, anno queries 0.3 m above the box bottom) and both
+    depths come from its row now and its previous row (from the flow).
+    """
     g = geometry
     h, w = flow_px.shape[:2]
     u, v = min(max(int(round(u_px)), 0), w - 1), min(max(int(round(v_px)), 0), h - 1)
-    row = contact_row_px(flow_px, u, v, forward_m, g)
-    if row is None and v > g.cy_px + 2:
-        row = v  # the point itself is on (or near) the ground
-    depth_m = g.fy_px * g.camera_height_m / (row - g.cy_px) if row is not None else fallback_depth_m
     shift_px, divergence = _affine_flow(flow_px, u, v, patch_half_px)
-    # Fronto-parallel looming: displacement = offset (1 - Z_cur / Z_prev), so div = 2 (1 - Z_cur / Z_prev).
-    # Clamped to a scale change of at most 2x between the frames: beyond that the affine fit is noise.
-    depth_prev_m = depth_m / float(np.clip(1.0 - divergence / 2.0, 0.5, 2.0))
+    contact = contact_row_px(flow_px, u, v, forward_m, g)
+    if contact is not None:  # an object standing on the road: depth from its contact row, change from looming
+        depth_m = g.fy_px * g.camera_height_m / (contact - g.cy_px)
+        # Fronto-parallel looming: displacement = offset (1 - Z_cur / Z_prev), so div = 2 (1 - Z_cur / Z_prev);
+        # clamped to a scale change of at most 2x between the frames: beyond that the affine fit is noise.
+        depth_prev_m = depth_m / float(np.clip(1.0 - divergence / 2.0, 0.5, 2.0))
+    else:  # the point at a known height: depth from its own row now and from its previous row (the flow)
+        drop_m = g.camera_height_m - min(point_height_m, 0.9 * g.camera_height_m)
+        rows_below, rows_below_prev = v_px - g.cy_px, v_px - shift_px[1] - g.cy_px
+        depth_m = g.fy_px * drop_m / rows_below if rows_below > 2 else fallback_depth_m
+        depth_prev_m = g.fy_px * drop_m / rows_below_prev if rows_below > 2 and rows_below_prev > 2 else depth_m
     x, y = (u_px - g.cx_px) / g.fx_px, (v_px - g.cy_px) / g.fy_px
     xp, yp = (u_px - shift_px[0] - g.cx_px) / g.fx_px, (v_px - shift_px[1] - g.cy_px) / g.fy_px
     range_m = depth_m * np.sqrt(1 + x * x + y * y)

@@ -47,6 +47,12 @@ def _gray(path: str) -> np.ndarray:
     return image
 
 
+# Height above the road of the queried point when no ground-contact row is found: radar detections have z = 0 in
+# the radar frame, i.e. lie at the radar's mounting height (nuScenes RADAR_FRONT: 0.5 m); anno queries are box
+# centres moved to 0.3 m above the box bottom (the paper).
+QUERY_HEIGHT_M = {"radar": 0.5, "anno": 0.3}
+
+
 def flow_predictions(records: Sequence[QARecord], camera_height_m: float = 1.51,
                      moving_threshold_mps: float = 2.0, show_progress: bool = True) -> dict[str, str]:
     """Optical-flow answers from the last two frames of each record (the unmarked keyframe and the frame before).
@@ -72,7 +78,8 @@ def flow_predictions(records: Sequence[QARecord], camera_height_m: float = 1.51,
             if r.task == "ego_velocity":
                 out[r.id] = answer(r.task, forward_m / dt_s)
                 continue
-            est = estimate_at_pixel(flow_px, r.pixel[0], r.pixel[1], geometry, forward_m, dt_s, moving_threshold_mps)
+            est = estimate_at_pixel(flow_px, r.pixel[0], r.pixel[1], geometry, forward_m, dt_s, moving_threshold_mps,
+                                    point_height_m=QUERY_HEIGHT_M.get(r.source, 0.0))
             value = ("moving" if est.moving else "static") if r.task == "motion" else est.radial_velocity_mps
             out[r.id] = answer(r.task, value)
     return out
