@@ -1,5 +1,6 @@
 # The CPU default: a tiny randomly initialised Qwen3-VL (real architecture, ~2M parameters) trained from scratch
-# on STAR-Bench radar records, jointly on motion, radial velocity and ego velocity. Budget: ~5 min on 2 CPU cores.
+# on STAR-Bench radar records, jointly on motion, radial velocity and ego velocity. Budget: ~6-8 min on 2 CPU cores
+# (0.3-0.4 s per step of 16 records when the machine is otherwise idle).
 # `star-vlm train --config configs/train/tiny_cpu.yaml --qa BENCH/qa_radar.jsonl --qa BENCH/qa_ego.jsonl --out OUT`
 seed: 0
 output_dir: runs/tiny_cpu
@@ -33,7 +34,7 @@ data:
   max_pixels: 28672      # ~224x128 per frame: 14x8 patches of 16 px, 28 visual tokens after the 2x2 merge
   num_workers: 0
 optim:
-  lr: 2.0e-3
+  lr: 1.0e-3
   weight_decay: 0.01
   betas: [0.9, 0.95]
   schedule: cosine
@@ -41,9 +42,9 @@ optim:
   min_lr_ratio: 0.1
   batch_size: 16
   grad_accum_steps: 1
-  max_steps: 400
+  max_steps: 1200
   max_grad_norm: 1.0
-save_every_steps: 100
+save_every_steps: 300
 keep_checkpoints: 1
 log_every_steps: 10
 resume: true
