@@ -7,7 +7,6 @@ from star_vlm.main_job import load_run_config, run_main_job
 from typedyaml import ConfigError
 
 
-@pytest.mark.slow
 def test_main_job_small(tmp_path):
     cfg = load_run_config(overrides=[
         "sim.scenes=2", "sim.scene_seconds=3.0",
