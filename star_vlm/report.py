@@ -58,10 +58,10 @@ def _example_figure(path: Path, record: QARecord, prediction: str, truth: float 
     image = cv2.imread(record.images[-1], cv2.IMREAD_COLOR)
     lines = [f"Q: radial velocity at pixel {record.pixel}", f"model: {prediction}",
              f"radar label: {record.label} m/s   truth: {truth if truth is None else round(float(truth), 2)} m/s"]
+    banner_h = 16 + 30 * len(lines)
+    image[:banner_h] = (0.35 * image[:banner_h]).astype(np.uint8)  # a dark band keeps the text legible
     for i, text in enumerate(lines):
-        y = 30 + 28 * i
-        cv2.putText(image, text, (12, y), cv2.FONT_HERSHEY_SIMPLEX, 0.7, (0, 0, 0), 4, cv2.LINE_AA)
-        cv2.putText(image, text, (12, y), cv2.FONT_HERSHEY_SIMPLEX, 0.7, (255, 255, 255), 1, cv2.LINE_AA)
+        cv2.putText(image, text, (14, 32 + 30 * i), cv2.FONT_HERSHEY_SIMPLEX, 0.8, (255, 255, 255), 2, cv2.LINE_AA)
     cv2.imwrite(str(path), image)
 
 
