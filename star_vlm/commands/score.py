@@ -7,7 +7,10 @@ HELP = "score a predictions JSONL against QA records (and optionally exact truth
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--qa", required=True, action="append", help="QA JSONL file (repeatable)")
+    inputs = parser.add_mutually_exclusive_group(required=True)
+    inputs.add_argument("--qa", action="append", help="STAR-Bench QA JSONL file (repeatable)")
+    inputs.add_argument("--tad", help="TADBench records (JSON list or JSONL: question, options, answer, scene_token, "
+                                      "sample_token): Exact VQA / MCQ accuracy -> tad_metrics.json")
     parser.add_argument("--pred", required=True, help='predictions JSONL: {"id": ..., "prediction": "..."}')
     parser.add_argument("--out", required=True, help="output dir (metrics.json)")
     parser.add_argument("--split", default="eval", help="records of this split ('all' for every split)")
@@ -17,14 +20,37 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="count QA records without a prediction as unparseable instead of failing")
 
 
-def main(args: argparse.Namespace) -> int:
+def _score_tad(args: argparse.Namespace) -> int:
+    import json
+    from pathlib import Path
+
+    from star_vlm.errors import StarVLMError
+    from star_vlm.evaluate.records import read_predictions
+    from star_vlm.evaluate.tadbench import read_tad, score_tad
     from star_vlm.jsonio import write_json
+
+    records = read_tad(args.tad)
+    predictions = read_predictions(args.pred)
+    unknown = sorted(set(predictions) - {r.id for r in records})
+    if unknown:
+        raise StarVLMError(f"{args.pred}: {len(unknown)} id(s) not in {args.tad}, e.g. {unknown[:3]}")
+    metrics = score_tad(records, predictions)
+    metrics["score"] = {"tad_file": args.tad, "predictions": args.pred}
+    write_json(Path(args.out) / "tad_metrics.json", metrics)
+    print(json.dumps(metrics, indent=2))
+    return 0
+
+
+def main(args: argparse.Namespace) -> int:
+    if args.tad:
+        return _score_tad(args)
     import json
     from pathlib import Path
 
     from star_vlm.errors import StarVLMError
     from star_vlm.evaluate.metrics import score
     from star_vlm.evaluate.records import read_predictions, read_qa_files, read_truth, select_split
+    from star_vlm.jsonio import write_json
 
     every = read_qa_files(args.qa)
     records = select_split(every, args.split, args.source)

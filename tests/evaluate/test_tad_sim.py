@@ -201,3 +201,21 @@ def test_missing_truth_and_bad_arguments(sim_dataset, tmp_path):
         tad_records_from_dataset(root)
     with pytest.raises(StarVLMError, match="window_s"):
         tad_records_from_dataset(sim_dataset, window_s=0.0)
+
+
+def test_score_command_scores_tad_records(tmp_path):
+    from star_vlm.cli import main
+
+    tad = tmp_path / "tad.jsonl"
+    tad.write_text(json.dumps({"id": "a", "question": "q", "options": None, "answer": "Stopped", "scene_token": "s",
+                               "sample_token": "t1"}) + "\n" + json.dumps(
+        {"id": "b", "question": "q", "options": ["Turn left", "Stopped"], "answer": "B", "scene_token": "s",
+         "sample_token": "t2"}) + "\n")
+    pred = tmp_path / "pred.jsonl"
+    pred.write_text(json.dumps({"id": "a", "prediction": " stopped."}) + "\n" + json.dumps({"id": "b", "prediction": "A"}) + "\n")
+    assert main(["score", "--tad", str(tad), "--pred", str(pred), "--out", str(tmp_path / "out")]) == 0
+    metrics = json.loads((tmp_path / "out" / "tad_metrics.json").read_text())
+    assert metrics["exact_vqa"]["accuracy"] == 1.0 and metrics["mcq"]["accuracy"] == 0.0
+    bad = tmp_path / "bad.jsonl"
+    bad.write_text(json.dumps({"id": "zzz", "prediction": "A"}) + "\n")
+    assert main(["score", "--tad", str(tad), "--pred", str(bad), "--out", str(tmp_path / "out2")]) == 2
