@@ -105,7 +105,10 @@ def _build(cfg: TrainConfig, pools: dict[str, list[QARecord]], out: Path, device
 
 
 def _checkpoints(out: Path) -> list[Path]:
-    return sorted(out.glob("checkpoint-*"), key=lambda p: int(p.name.split("-")[1]))
+    """Complete checkpoints, oldest first: `trainer_state.json` is written last, so a run killed while saving
+    leaves a directory without it, which resume ignores."""
+    done = [p for p in out.glob("checkpoint-*") if (p / "trainer_state.json").is_file()]
+    return sorted(done, key=lambda p: int(p.name.split("-")[1]))
 
 
 def train(cfg: TrainConfig) -> Path:
