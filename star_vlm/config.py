@@ -11,7 +11,7 @@ from typing import Literal
 
 import pydantic
 
-from typedyaml import ConfigError, StrictModel, apply_overrides, load_yaml, validate
+from typedyaml import StrictModel, load_config
 
 DEFAULT_CONFIG = Path(__file__).resolve().parent.parent / "configs" / "bench" / "default.yaml"
 
@@ -142,9 +142,4 @@ class BenchConfig(StrictModel):
 
 def load_bench_config(path: str | Path = DEFAULT_CONFIG, overrides: list[str] | None = None) -> BenchConfig:
     """Load a bench YAML and `key.path=value` overrides into a validated BenchConfig."""
-    path = Path(path)
-    data = load_yaml(path)
-    if not isinstance(data, dict):
-        raise ConfigError(f"{path}: expected a mapping at the top level, got {type(data).__name__}")
-    data = apply_overrides(data, list(overrides or []), f"{path} (--set)")
-    return validate(BenchConfig, data, str(path))
+    return load_config(BenchConfig, path, overrides)

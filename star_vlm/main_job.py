@@ -20,7 +20,7 @@ import pydantic
 from star_vlm.config import load_bench_config
 from star_vlm.errors import StarVLMError
 from star_vlm.jsonio import write_json, write_text_atomic
-from typedyaml import StrictModel, apply_overrides, load_yaml, validate
+from typedyaml import StrictModel, load_config
 
 DEFAULT_RUN_CONFIG = Path(__file__).resolve().parent.parent / "configs" / "run" / "default.yaml"
 QA_NAMES = ("qa_radar.jsonl", "qa_anno.jsonl", "qa_ego.jsonl")
@@ -60,8 +60,7 @@ class RunConfig(StrictModel):
 
 
 def load_run_config(path: str | Path = DEFAULT_RUN_CONFIG, overrides: list[str] | None = None) -> RunConfig:
-    path = Path(path)
-    return validate(RunConfig, apply_overrides(load_yaml(path), overrides or [], str(path)), str(path))
+    return load_config(RunConfig, path, overrides)
 
 
 def _resolve(path: str) -> Path:

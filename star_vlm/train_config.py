@@ -8,7 +8,7 @@ import pydantic
 
 from star_vlm.models.loading import LoraSettings
 from star_vlm.models.tiny import TinyModelConfig
-from typedyaml import StrictModel, apply_overrides, load_yaml, validate
+from typedyaml import StrictModel, load_config
 
 
 class ModelSettings(StrictModel):
@@ -76,5 +76,4 @@ class TrainConfig(StrictModel):
 
 def load_train_config(path: str | Path, overrides: list[str] | None = None) -> TrainConfig:
     """TrainConfig from YAML + `key.path=value` overrides (paths in it are relative to the working directory)."""
-    path = Path(path)
-    return validate(TrainConfig, apply_overrides(load_yaml(path), overrides or [], str(path)), str(path))
+    return load_config(TrainConfig, path, overrides)

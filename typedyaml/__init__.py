@@ -10,7 +10,7 @@ from typing import Any, TypeVar
 import pydantic
 import yaml
 
-__all__ = ["ConfigError", "StrictModel", "load_yaml", "validate", "apply_overrides", "dump_yaml"]
+__all__ = ["ConfigError", "StrictModel", "load_yaml", "load_config", "validate", "apply_overrides", "dump_yaml"]
 
 M = TypeVar("M", bound=pydantic.BaseModel)
 
@@ -90,6 +90,14 @@ def apply_overrides(data: dict[str, Any], overrides: list[str], source: str) -> 
                 raise ConfigError(f"{source}: override '{key}' goes through a non-mapping value")
         node[parts[-1]] = yaml.safe_load(raw)
     return out
+
+
+def load_config(model: type[M], path: str | Path, overrides: list[str] | None = None) -> M:
+    """A YAML file plus `key.path=value` overrides, validated into `model`; ConfigError naming the file and key."""
+    data = load_yaml(path)
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path}: expected a mapping at the top level, got {type(data).__name__}")
+    return validate(model, apply_overrides(data, list(overrides or []), f"{path} (--set)"), str(path))
 
 
 def dump_yaml(model: pydantic.BaseModel) -> str:
