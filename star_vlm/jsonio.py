@@ -1,5 +1,6 @@
-"""Atomic JSON / JSONL writers for every star_vlm output: temp file in the same directory, then os.replace, so an
-interrupted run never leaves a half-written file. Non-finite floats become null (JSON has no NaN)."""
+"""JSON for star_vlm: atomic writers for every output (temp file in the same directory, then os.replace, so an
+interrupted run never leaves a half-written file; non-finite floats become null, JSON has no NaN) and one reader
+whose errors name the file."""
 from __future__ import annotations
 
 import json
@@ -7,6 +8,8 @@ import math
 import os
 from pathlib import Path
 from typing import Any, Iterable
+
+from star_vlm.errors import StarVLMError
 
 
 def finite_or_none(value: Any) -> Any:
@@ -39,3 +42,14 @@ def write_jsonl(path: str | Path, rows: Iterable[Any], sort_keys: bool = True) -
     """One JSON object per line, atomically."""
     lines = (json.dumps(finite_or_none(r), sort_keys=sort_keys, allow_nan=False, ensure_ascii=False) for r in rows)
     return write_text_atomic(path, "".join(line + "\n" for line in lines))
+
+
+def read_json(path: str | Path, what: str) -> Any:
+    """Parsed JSON of `path`; StarVLMError naming the file and `what` it should hold if missing or malformed."""
+    path = Path(path)
+    if not path.is_file():
+        raise StarVLMError(f"{path}: {what} not found")
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise StarVLMError(f"{path}: {what} is not valid JSON ({exc})") from None

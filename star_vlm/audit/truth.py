@@ -10,7 +10,6 @@ raises StarVLMError naming the file and the field. Layout, relative to the datar
 """
 from __future__ import annotations
 
-import json
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path, PurePosixPath
@@ -20,6 +19,7 @@ import numpy as np
 
 from star_vlm.data.tables import transform_matrix
 from star_vlm.errors import StarVLMError
+from star_vlm.jsonio import read_json
 
 DEPTH_SCALE = 256.0  # depth png value per metre (KITTI convention), 0 = no surface
 KIND_NAMES = ("vehicle", "scenery", "clutter", "ghost", "underbody")  # truth `kind` codes 0..4
@@ -130,19 +130,10 @@ def read_instance_map(dataroot: str | Path, channel: str, jpg_filename: str) -> 
     return read_png16(path, "instance").astype(np.int64)
 
 
-def _read_json(path: Path, what: str):
-    if not path.is_file():
-        raise StarVLMError(f"{path}: {what} not found")
-    try:
-        return json.loads(path.read_text(encoding="utf-8"))
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise StarVLMError(f"{path}: {what} is not valid JSON ({exc})") from None
-
-
 def read_instances(dataroot: str | Path) -> tuple[str, ...]:
     """truth/instances.json: vehicle instance tokens and `scenery/...` ids; instance-map value v names entry v-1."""
     path = truth_root(dataroot) / "instances.json"
-    data = _read_json(path, "instance list")
+    data = read_json(path, "instance list")
     if not isinstance(data, list) or not all(isinstance(s, str) for s in data):
         raise StarVLMError(f"{path}: expected a JSON list of strings")
     return tuple(data)
@@ -168,7 +159,7 @@ class AnnotationMotion:
 
 
 def _records(path: Path, what: str, fields: dict[str, type | tuple[type, ...]]) -> list[dict]:
-    data = _read_json(path, what)
+    data = read_json(path, what)
     if not isinstance(data, list):
         raise StarVLMError(f"{path}: expected a JSON list of {what} records")
     for i, row in enumerate(data):
@@ -230,7 +221,7 @@ class _Tables:
 
     def _index(self, table: str) -> dict[str, dict]:
         path = self.root / f"{table}.json"
-        rows = _read_json(path, f"nuScenes table '{table}'")
+        rows = read_json(path, f"nuScenes table '{table}'")
         if not isinstance(rows, list) or not all(isinstance(r, dict) and "token" in r for r in rows):
             raise StarVLMError(f"{path}: expected a list of records with a 'token' field")
         return {r["token"]: r for r in rows}

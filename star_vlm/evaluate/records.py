@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import Any, Sequence
 
 from star_vlm.errors import StarVLMError
-from star_vlm.jsonio import write_jsonl
+from star_vlm.jsonio import read_json, write_jsonl
 from star_vlm.qa.schema import IMAGE_PLACEHOLDER, SOURCES, TASKS, QARecord
 
 __all__ = ["IMAGE_PLACEHOLDER", "SOURCES", "TASKS", "QARecord", "read_qa", "read_qa_files", "read_predictions",
@@ -78,13 +78,7 @@ def write_predictions(path: str | Path, predictions: dict[str, str]) -> None:
 
 def read_truth(path: str | Path) -> dict[str, str | float]:
     """A JSON object {QA id: exact value} ('moving'/'static' or m/s), as written by the audits."""
-    path = Path(path)
-    if not path.is_file():
-        raise StarVLMError(f"{path}: file not found")
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except json.JSONDecodeError as exc:
-        raise StarVLMError(f"{path}: not valid JSON: {exc.msg}") from None
+    data = read_json(path, "truth file")
     if not isinstance(data, dict):
         raise StarVLMError(f"{path}: expected a JSON object {{id: true value}}")
     return data

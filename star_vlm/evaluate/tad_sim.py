@@ -20,7 +20,6 @@ Otherwise the window is skipped with the reason of the first criterion of rule 6
 from __future__ import annotations
 
 import hashlib
-import json
 from collections import Counter
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -30,7 +29,7 @@ import numpy as np
 
 import star_vlm
 from star_vlm.errors import StarVLMError
-from star_vlm.jsonio import write_json, write_jsonl
+from star_vlm.jsonio import read_json, write_json, write_jsonl
 from star_vlm.evaluate.tadbench import MOTION_PHRASES
 
 VQA_QUESTION = ("What best describes the motion of the vehicle in this video segment? Respond with exactly one full "
@@ -152,12 +151,7 @@ def ego_motion_path(dataroot: str | Path, version: str) -> Path:
 
 def ego_tracks(nusc, truth_path: Path) -> dict[str, EgoTrack]:
     """One EgoTrack per scene token from every sample_data's ego truth (speed) and ego_pose (position, yaw)."""
-    if not truth_path.is_file():
-        raise StarVLMError(f"{truth_path}: ego truth file not found (TAD questions need simulator truth)")
-    try:
-        rows = json.loads(truth_path.read_text(encoding="utf-8"))
-    except json.JSONDecodeError as exc:
-        raise StarVLMError(f"{truth_path}: not valid JSON: {exc.msg}") from None
+    rows = read_json(truth_path, "ego truth file (TAD questions need simulator truth)")
     speed_by_sd: dict[str, float] = {}
     for i, row in enumerate(rows if isinstance(rows, list) else []):
         try:
