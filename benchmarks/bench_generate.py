@@ -12,20 +12,29 @@ Stages:
   radar          simulate_sweep
   truth          radar `visible` truth (radar_points_visible), box visibility fractions, truth arrays, instance ids
   writing        JPEG (cvtColor + imencode), depth and instance PNGs, pcd, npz, file I/O, table rows and fragment
+  lidar          the lidar sweeps (simradar.lidar simulate_sweep), only in the run with the rig's lidar enabled
 Each stage is summed over the frames of a camera-frame window (a camera frame and the radar sweeps after it up to
 the next frame) and divided by that frame's JPEG time; the table gives the median over windows and the ratio of
 totals (total stage time / total JPEG time: the amortised cost). The goal is sensor work (render + depth/instance
-+ radar + truth) <= 2x JPEG. Peak memory is measured in fresh processes running `generate()` on a short and a
-long episode (tracemalloc peak and ru_maxrss) to show that it does not grow with the episode length.
++ radar + truth) <= 2x JPEG. Beside the table, all in the same run and against the same JPEG yardstick:
+  - the truth PNGs also written by OpenCV's libpng at its fastest settings (the writer before the zlib-ng one);
+  - every other scenario given by --scenarios (default: configs/sim/urban.yaml where it exists), its cost per
+    camera frame and its ratio to the first scenario's (issue 8: urban within 1.5x of highway);
+  - the lidar per camera frame with the rig's lidar enabled (where the rig has a lidar section; issue 9: <= 1x);
+  - the whole `simradar generate` process of one --process-seconds scene per camera frame, interpreter start-up
+    (`python -c pass`) taken off (goal <= 6x), and the share of it that the imports take.
+Peak memory is measured in fresh processes running `generate()` on a short and a long episode (tracemalloc peak
+and ru_maxrss) to show that it does not grow with the episode length.
 
     python benchmarks/bench_generate.py [--config CFG] [--seconds 10] [--frames N] [--memory-seconds 5 30]
-                                        [--out result.json]
+                                        [--scenarios URBAN.yaml ...] [--process-seconds 8] [--out result.json]
 """
 from __future__ import annotations
 
 import argparse
 import contextlib
 import json
+import os
 import resource
 import subprocess
 import sys
@@ -39,17 +48,27 @@ import cv2
 import numpy as np
 
 import simradar
+from simradar.config import RigConfig
 from simradar.camera import render as camera_render
 from simradar.config import DEFAULT_CONFIG, SimConfig, load_sim_config
 from simradar.export import scene_writer
 from simradar.export.dataset import InstanceRegistry
 from simradar.export.scene_writer import SceneWriter
+from simradar.export.truth import depth_png
 from simradar.generate import STREAM_CAMERA, STREAM_RADAR, generate, scene_plan, scene_start_us, stream
 from simradar.radar.model import simulate_sweep
 from simradar.traffic.simulation import TrafficSimulation
 
-BENCH_SCHEMA_VERSION = 1
+BENCH_SCHEMA_VERSION = 2
 GOAL_SENSOR_RATIO = 2.0
+GOAL_PROCESS_RATIO = 6.0  # whole `simradar generate` process per camera frame, start-up excluded
+GOAL_URBAN_RATIO = 1.5  # urban cost per camera frame / highway's (issue 8)
+GOAL_LIDAR_RATIO = 1.0  # lidar per camera frame (issue 9)
+URBAN_CONFIG = Path(__file__).resolve().parent.parent / "configs" / "sim" / "urban.yaml"
+HAS_LIDAR = "lidar" in RigConfig.model_fields
+# The truth PNG writer before this one: OpenCV's libpng, zlib level 1, RLE strategy, SUB filter.
+OPENCV_PNG = [cv2.IMWRITE_PNG_COMPRESSION, 1, cv2.IMWRITE_PNG_STRATEGY, cv2.IMWRITE_PNG_STRATEGY_RLE,
+              cv2.IMWRITE_PNG_FILTER, cv2.IMWRITE_PNG_FILTER_SUB]
 # (module, function name, stage) of every timed function the generator calls.
 WRAPPED = (
     (camera_render, "visible_faces", "depth_instance"),
@@ -67,7 +86,7 @@ WRAPPED = (
 )
 SENSOR_STAGES = ("render", "depth_instance", "radar", "truth")
 WRITE_STAGES = ("write_jpeg", "write_png", "write_pcd", "write_npz", "write_io", "write_tables")
-STAGES = ("traffic", *SENSOR_STAGES, *WRITE_STAGES)
+STAGES = ("traffic", *SENSOR_STAGES, *WRITE_STAGES, "lidar")
 
 
 class StageClock:
@@ -118,6 +137,7 @@ def _window_stages(inner: dict[str, float], outer: dict[str, float]) -> dict[str
     out = {s: inner.get(s, 0.0) for s in STAGES}
     out["traffic"] = outer.get("traffic", 0.0)
     out["radar"] = outer.get("radar", 0.0)
+    out["lidar"] = outer.get("lidar", 0.0)
     out["render"] = outer.get("render_frame", 0.0) - inner.get("depth_instance", 0.0)
     out["truth"] += outer.get("instance_index", 0.0)
     inner_write = sum(inner.get(s, 0.0) for s in ("truth", *WRITE_STAGES))
@@ -126,7 +146,10 @@ def _window_stages(inner: dict[str, float], outer: dict[str, float]) -> dict[str
 
 
 def time_scene(config: SimConfig, root: Path, max_frames: int | None) -> tuple[list[dict], list[float], dict]:
-    """Generate scene 0 into `root` with timers: per camera-frame window the stage seconds, and the JPEG seconds."""
+    """Generate scene 0 into `root` with timers: per camera-frame window the stage seconds, and the JPEG seconds.
+
+    Also times, per camera frame and outside the stages, the same two truth maps through OpenCV's PNG writer
+    (counts["opencv_png_s"], one entry per frame)."""
     plan = scene_plan(config, 0)
     traffic = TrafficSimulation(config.traffic, config.seed, scene_start_us(config, 0), scene_index=0,
                                 duration_s=config.scene_seconds)
@@ -135,7 +158,13 @@ def time_scene(config: SimConfig, root: Path, max_frames: int | None) -> tuple[l
     inner, outer = StageClock(), StageClock()
     windows: list[dict[str, float]] = []
     jpeg_s: list[float] = []
-    counts = {"camera_frames": 0, "radar_sweeps": 0, "radar_points": 0, "boxes": 0}
+    counts = {"camera_frames": 0, "radar_sweeps": 0, "radar_points": 0, "boxes": 0, "lidar_sweeps": 0}
+    opencv_png_s: list[float] = []
+    if HAS_LIDAR and config.rig.lidar.enabled:
+        from simradar.generate import STREAM_LIDAR
+        from simradar.lidar.model import simulate_sweep as simulate_lidar_sweep
+
+        lidar_rng = stream(config, 0, STREAM_LIDAR)
     quality = [cv2.IMWRITE_JPEG_QUALITY, int(config.export.jpeg_quality)]
     loop_start = time.perf_counter()
     with instrumented(inner):
@@ -155,11 +184,23 @@ def time_scene(config: SimConfig, root: Path, max_frames: int | None) -> tuple[l
                 jpeg_s.append(time.perf_counter() - start)
                 if not ok:
                     raise RuntimeError("JPEG encoding failed")
+                opencv_png_s.append(_opencv_png_seconds(frame))
                 with outer.timed("writer"):
                     writer.camera_frame(index, snapshot, frame)
                 counts["camera_frames"] += 1
                 counts["boxes"] += len(snapshot.all_boxes)
                 windows.append(_window_stages(inner.take(), outer.take()))
+            elif sensor == "lidar":
+                with outer.timed("lidar"):
+                    lidar_sweep = simulate_lidar_sweep(snapshot, config.rig.lidar, lidar_rng)
+                with outer.timed("writer"):
+                    writer.lidar_sweep(index, snapshot, lidar_sweep)
+                counts["lidar_sweeps"] += 1
+                if windows:
+                    stages = _window_stages(inner.take(), outer.take())
+                    windows[-1] = {s: windows[-1][s] + stages[s] for s in STAGES}
+                else:
+                    inner.take(), outer.take()
             else:
                 with outer.timed("radar"):
                     sweep = simulate_sweep(snapshot, config.rig.radar, radar_rng)
@@ -177,8 +218,20 @@ def time_scene(config: SimConfig, root: Path, max_frames: int | None) -> tuple[l
                 writer.finish()
             stages = _window_stages(inner.take(), outer.take())
             windows[-1] = {s: windows[-1][s] + stages[s] for s in STAGES}
-    counts["loop_wall_s"] = time.perf_counter() - loop_start  # includes the JPEG yardstick and the timers
+    counts["loop_wall_s"] = time.perf_counter() - loop_start  # includes the yardsticks and the timers
+    counts["opencv_png_s"] = opencv_png_s
     return windows, jpeg_s, counts
+
+
+def _opencv_png_seconds(frame) -> float:
+    """Seconds to write the frame's depth and instance PNGs with OpenCV (the same uint16 maps the writer gets)."""
+    depth16 = cv2.imdecode(np.frombuffer(depth_png(frame.depth_m), np.uint8), cv2.IMREAD_UNCHANGED)
+    start = time.perf_counter()
+    for image in (depth16, frame.instance):
+        ok, _ = cv2.imencode(".png", image, OPENCV_PNG)
+        if not ok:
+            raise RuntimeError("PNG encoding failed")
+    return time.perf_counter() - start
 
 
 def ratios(windows: list[dict], jpeg_s: list[float], warmup: int) -> dict:
@@ -196,6 +249,38 @@ def ratios(windows: list[dict], jpeg_s: list[float], warmup: int) -> dict:
             "median_ms": float(np.median(per) * 1e3),
         }
     return {"jpeg_median_ms": float(np.median(j) * 1e3), "frames_measured": len(w), "stages": table}
+
+
+def _timed_run(config: SimConfig, max_frames: int | None) -> tuple[list[dict], list[float], dict]:
+    with tempfile.TemporaryDirectory() as tmp:
+        return time_scene(config, Path(tmp), max_frames)
+
+
+def _frame_ms(windows: list[dict], warmup: int) -> float:
+    """Mean milliseconds of all stages per camera-frame window."""
+    w = windows[warmup:]
+    return 1e3 * sum(sum(x.values()) for x in w) / len(w)
+
+
+def whole_process(config_path: Path, seconds: float, jpeg_s: float) -> dict:
+    """Wall time of `simradar generate` of one scene of `seconds` in a fresh process, less an empty interpreter's
+    start-up, per camera frame, over `jpeg_s` (the median JPEG encode of this run); and its imports' share."""
+    def wall(cmd: list[str]) -> float:
+        start = time.perf_counter()
+        subprocess.run(cmd, check=True, capture_output=True)
+        return time.perf_counter() - start
+
+    startup_s = min(wall([sys.executable, "-c", "pass"]) for _ in range(3))
+    imports = "import simradar.cli, simradar.generate, simradar.camera.render, simradar.radar.model, " \
+              "simradar.traffic.simulation, simradar.export.scene_writer"
+    imports_s = min(wall([sys.executable, "-c", imports]) for _ in range(2)) - startup_s
+    config = load_sim_config(config_path, ["scenes=1", f"scene_seconds={seconds}"])
+    frames = len(scene_plan(config, 0).camera_timestamps_us)
+    with tempfile.TemporaryDirectory() as tmp:
+        wall_s = wall([sys.executable, "-m", "simradar.cli", "generate", "--config", str(config_path), "--out",
+                       str(Path(tmp) / "sim"), "--scenes", "1", "--seconds", str(seconds), "--no-progress"])
+    return {"scene_seconds": seconds, "camera_frames": frames, "wall_s": wall_s, "startup_s": startup_s,
+            "imports_s": imports_s, "ratio": (wall_s - startup_s) / (frames * jpeg_s)}
 
 
 def memory_child(config_path: Path, seconds: float) -> dict:
@@ -236,6 +321,25 @@ def print_table(result: dict) -> None:
     sensor = t["stages"]["sensor"]["total_ratio"]
     verdict = "met" if result["goal_met"] else "NOT met"
     print(f"sensor work = {sensor:.2f}x JPEG (goal <= {GOAL_SENSOR_RATIO}x): {verdict}")
+    png = result["truth_png"]
+    print(f"truth PNGs: {png['writer_total_ratio']:.2f}x JPEG; the same maps through OpenCV libpng (level 1, RLE, "
+          f"SUB; the previous writer) {png['opencv_total_ratio']:.2f}x")
+    for row in result["scenarios"]:
+        print(f"scenario {row['config_file']}: {row['total_ratio']:.2f}x JPEG per camera frame (sensor "
+              f"{row['sensor_ratio']:.2f}x), {row['frame_ms']:.1f} ms per frame = {row['cost_vs_first']:.2f}x the "
+              f"first scenario's {result['frame_ms']:.1f} ms (goal <= {GOAL_URBAN_RATIO}x): "
+              f"{'met' if row['cost_vs_first'] <= GOAL_URBAN_RATIO else 'NOT met'}")
+    if result["lidar"] is not None:
+        lid = result["lidar"]
+        print(f"lidar ({lid['sweeps']} sweeps over {lid['camera_frames']} camera frames): {lid['total_ratio']:.2f}x "
+              f"JPEG per camera frame (goal <= {GOAL_LIDAR_RATIO}x): "
+              f"{'met' if lid['total_ratio'] <= GOAL_LIDAR_RATIO else 'NOT met'}")
+    if result["process"] is not None:
+        pr = result["process"]
+        print(f"whole `simradar generate` of one {pr['scene_seconds']:g} s scene ({pr['camera_frames']} camera "
+              f"frames): {pr['wall_s']:.2f} s - {pr['startup_s']:.2f} s interpreter start-up = {pr['ratio']:.2f}x "
+              f"JPEG per camera frame (goal <= {GOAL_PROCESS_RATIO}x): "
+              f"{'met' if pr['ratio'] <= GOAL_PROCESS_RATIO else 'NOT met'}; imports {pr['imports_s']:.2f} s of it")
     for m in result["memory"]:
         print(f"episode {m['seconds']:>5.1f} s: tracemalloc peak {m['tracemalloc_peak_mib']:.1f} MiB, "
               f"maxrss {m['maxrss_mib']:.1f} MiB, wall {m['wall_s']:.1f} s")
@@ -249,6 +353,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--warmup", type=int, default=3, help="camera frames left out of the statistics")
     parser.add_argument("--memory-seconds", type=float, nargs="*", default=[5.0, 30.0],
                         help="episode lengths of the memory runs, s (none: skip)")
+    parser.add_argument("--scenarios", type=Path, nargs="*",
+                        default=[URBAN_CONFIG] if URBAN_CONFIG.is_file() else [],
+                        help="other sim YAMLs timed the same way (default: configs/sim/urban.yaml where it exists)")
+    parser.add_argument("--no-lidar", action="store_true", help="skip the run with the rig's lidar enabled")
+    parser.add_argument("--process-seconds", type=float, default=8.0,
+                        help="scene length of the whole-process run, s (0: skip)")
     parser.add_argument("--out", type=Path, help="also write the result as JSON here")
     parser.add_argument("--memory-child", type=float, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
@@ -257,11 +367,34 @@ def main(argv: list[str] | None = None) -> int:
         return 0
 
     config = load_sim_config(args.config, ["scenes=1", f"scene_seconds={args.seconds}"])
-    with tempfile.TemporaryDirectory() as tmp:
-        windows, jpeg_s, counts = time_scene(config, Path(tmp), args.frames)
+    windows, jpeg_s, counts = _timed_run(config, args.frames)
     timing = ratios(windows, jpeg_s, args.warmup)
-    timed_s = sum(sum(w.values()) for w in windows) + sum(jpeg_s)
+    timed_s = sum(sum(w.values()) for w in windows) + sum(jpeg_s) + sum(counts["opencv_png_s"])
     timing["share_of_loop_wall_timed"] = timed_s / counts["loop_wall_s"]  # near 1: no stage is missing
+    jpeg_total = sum(jpeg_s[args.warmup:])
+    truth_png = {
+        "writer_total_ratio": timing["stages"]["write_png"]["total_ratio"],
+        "opencv_total_ratio": sum(counts.pop("opencv_png_s")[args.warmup:]) / jpeg_total,
+    }
+    frame_ms = _frame_ms(windows, args.warmup)
+    scenarios = []
+    for path in args.scenarios:
+        other = load_sim_config(path, ["scenes=1", f"scene_seconds={args.seconds}"])
+        w, j, _ = _timed_run(other, args.frames)
+        table = ratios(w, j, args.warmup)["stages"]
+        scenarios.append({"config_file": str(path), "total_ratio": table["total"]["total_ratio"],
+                          "sensor_ratio": table["sensor"]["total_ratio"], "frame_ms": _frame_ms(w, args.warmup),
+                          "cost_vs_first": _frame_ms(w, args.warmup) / frame_ms})
+    lidar = None
+    if HAS_LIDAR and not args.no_lidar:
+        lidar_config = load_sim_config(args.config, ["scenes=1", f"scene_seconds={args.seconds}",
+                                                     "rig.lidar.enabled=true"])
+        w, j, c = _timed_run(lidar_config, args.frames)
+        lidar = {"total_ratio": ratios(w, j, args.warmup)["stages"]["lidar"]["total_ratio"],
+                 "sweeps": c["lidar_sweeps"], "camera_frames": c["camera_frames"]}
+    process = None
+    if args.process_seconds > 0:
+        process = whole_process(args.config, args.process_seconds, timing["jpeg_median_ms"] / 1e3)
     result = {
         "benchmark": "bench_generate",
         "schema_version": BENCH_SCHEMA_VERSION,
@@ -273,6 +406,12 @@ def main(argv: list[str] | None = None) -> int:
         "timing": timing,
         "goal_sensor_ratio": GOAL_SENSOR_RATIO,
         "goal_met": timing["stages"]["sensor"]["total_ratio"] <= GOAL_SENSOR_RATIO,
+        "truth_png": truth_png,
+        "frame_ms": frame_ms,
+        "scenarios": scenarios,
+        "lidar": lidar,
+        "process": process,
+        "load_average": list(os.getloadavg()),  # the machine is shared: ratios are taken within this run
         "memory": memory(args.config, list(args.memory_seconds)),
     }
     print_table(result)

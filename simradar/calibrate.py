@@ -35,7 +35,24 @@ PARAMETERS: dict[str, tuple[float, float]] = {
     "clutter_rate_per_sweep": (0.0, 20.0),
     "ghost_probability": (0.0, 1.0),
     "underbody_probability": (0.0, 1.0),
+    # quality-field models (simradar/radar/fields.py)
+    "child_margin_db": (0.0, 20.0),
+    "low_rcs_threshold_dbsm": (-10.0, 5.0),
+    "ambiguity_snr_db": (-10.0, 20.0),
+    "stationary_candidate_probability": (0.0, 1.0),
+    "weak_candidate_probability": (0.0, 1.0),
+    "position_rms_floor_m": (0.1, 2.0),
+    "range_rms_snr_scale": (0.0, 10.0),
+    "azimuth_rms_floor_deg": (0.1, 3.0),
+    "azimuth_rms_snr_scale": (0.0, 5.0),
+    "velocity_rms_snr_scale_mps": (0.0, 2.0),
 }
+# The radar-file statistics (what a folder of loose real pcds and a size list give; `--statistics raw`).
+RAW_FILE_STATISTICS = (
+    "radar.keyframe_raw_count", "radar.keyframe_at_cap", "radar.raw.range_m", "radar.raw.rcs_dbsm",
+    "radar.raw.default_filter", "radar.raw.invalid_state", "radar.raw.ambig_state", "radar.raw.dyn_prop",
+    "radar.raw.pdh0", "radar.raw.x_rms", "radar.raw.y_rms", "radar.raw.vx_rms", "radar.raw.vy_rms",
+)
 # Default statistics: those read from the radar files alone (what the radar parameters act on).
 DEFAULT_STATISTICS = (
     "radar.points_raw_per_keyframe_count", "radar.points_filtered_per_keyframe_count", "radar.range_m",

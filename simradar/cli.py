@@ -1,7 +1,8 @@
 """`simradar` command line.
 
   simradar generate --config CONFIG --out DIR [--scenes N] [--seconds S] [--seed K] [--resume | --overwrite]
-                    [--set key.path=value ...]
+                    [--workers N] [--ray ADDRESS] [--set key.path=value ...]
+  simradar merge DIR
   simradar calibrate --target compare.json --params P1,P2 --out RIG.yaml --work DIR [--budget N] [--config CONFIG]
 
 Bad input (unknown or impossible config values, a missing config file, an occupied DIR without --resume or
@@ -40,7 +41,14 @@ def build_parser() -> argparse.ArgumentParser:
     mode.add_argument("--overwrite", action="store_true", help="delete a previous simradar dataset in DIR first")
     gen.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY.PATH=VALUE",
                      help="override one config value (YAML syntax), repeatable")
+    gen.add_argument("--workers", type=int, default=1,
+                     help="scenes simulated at once in a local process pool (default: %(default)s; see docs/SCALE.md)")
+    gen.add_argument("--ray", dest="ray_address", metavar="ADDRESS",
+                     help="shard the scenes over the Ray cluster at ADDRESS ('auto': the running one, 'local': "
+                          "start one here with --workers CPUs; needs the 'ray' extra)")
     gen.add_argument("--no-progress", action="store_true", help="no progress bar")
+    merge = sub.add_parser("merge", help="build the tables of DIR from its scene fragments (after per-node runs)")
+    merge.add_argument("out", type=Path, metavar="DIR", help="dataroot holding every scene's files and fragment")
     _add_calibrate(sub, DEFAULT_CONFIG)
     return parser
 
@@ -98,10 +106,20 @@ def _generate(args: argparse.Namespace) -> int:
         if value is not None:
             overrides.append(f"{key}={value}")
     config = load_sim_config(args.config, overrides)
+    if args.workers < 1:
+        raise ConfigError(f"--workers must be >= 1, got {args.workers}")
     result = generate(config, args.out, resume=args.resume, overwrite=args.overwrite,
-                      show_progress=not args.no_progress)
+                      show_progress=not args.no_progress, workers=args.workers, ray_address=args.ray_address)
     print(f"simradar: wrote {result.scenes_total} scenes ({len(result.scenes_generated)} simulated now) to {result.root}",
           file=sys.stderr)
+    return 0
+
+
+def _merge(args: argparse.Namespace) -> int:
+    from simradar.export.dataset import merge
+
+    scenes = merge(args.out)
+    print(f"simradar: merged {scenes} scenes in {args.out}", file=sys.stderr)
     return 0
 
 
@@ -114,7 +132,7 @@ def main(argv: list[str] | None = None) -> int:
     except SystemExit as exc:
         return int(exc.code or 0)
     try:
-        return _calibrate(args) if args.command == "calibrate" else _generate(args)
+        return {"calibrate": _calibrate, "merge": _merge, "generate": _generate}[args.command](args)
     except (ConfigError, SimulationInputError) as exc:  # bad input only: any other exception is a bug
         message = " ".join(str(exc).split())  # one line, whatever the message holds
         print(f"simradar {args.command}: error: {message}", file=sys.stderr)

@@ -13,6 +13,8 @@ from simradar.geometry import RigidTransform, box_corners, rotation_z
 
 # Truth `kind` codes of radar detections (truth/RADAR_FRONT/*.npz).
 KIND_VEHICLE, KIND_SCENERY, KIND_CLUTTER, KIND_GHOST, KIND_UNDERBODY = 0, 1, 2, 3, 4
+# Further `kind` codes of lidar points (truth/LIDAR_TOP/*.npz): vehicle and scenery as above, plus these.
+KIND_GROUND, KIND_NO_RETURN, KIND_EGO = 5, 6, 7
 
 
 @dataclass(frozen=True)
@@ -47,7 +49,7 @@ class Boxes:
 
     `ids` are vehicle instance tokens, or ids starting with 'scenery/' for static scenery.
     `category` is a nuScenes category name for vehicles ('vehicle.car', ...) or 'static.guardrail' /
-    'static.post' / 'static.sign' for scenery.
+    'static.post' / 'static.sign' for scenery, in cities also 'static.building' / 'static.barrier' / 'static.pole'.
     """
 
     ids: tuple[str, ...]
@@ -128,6 +130,7 @@ class RoadGeometry:
     surface_polygons_global_m: tuple[np.ndarray, ...]  # each (K, 3), a closed convex or simple polygon
     markings: tuple[LaneMarking, ...]
     guardrail_lines_global_m: tuple[np.ndarray, ...] = ()  # each (M, 3): guardrail polylines (multipath mirrors)
+    wall_lines_global_m: tuple[np.ndarray, ...] = ()  # each (M, 3), z = 0: building facade polylines (urban)
 
 
 @dataclass(frozen=True)

@@ -32,12 +32,74 @@ class ProjectionSection(StrictModel):
     border_px: float = pydantic.Field(1.0, ge=0.0)  # keep b < u < W - b and b < v < H - b, as the devkit (b = 1)
 
 
-class OcclusionSection(StrictModel):
-    """The paper's nearest-neighbour occlusion filter on projected radar points (original image pixels)."""
+class NeighbourFilterParams(StrictModel):
+    """Filters `paper` and `any`: a neighbour within N px (original image pixels) closer by more than tau occludes."""
 
-    mode: Literal["nearest", "any", "off"] = "nearest"
     radius_px: float = pydantic.Field(30.0, gt=0.0)  # N
     depth_margin_m: float = pydantic.Field(0.3, ge=0.0)  # tau
+
+
+class LidarNeighboursParams(StrictModel):
+    """Filter `lidar_neighbours` (Lin et al., IROS 2020): k nearest projected lidar points in a range-dependent radius."""
+
+    neighbours: int = pydantic.Field(3, ge=1, le=32)  # k
+    radius_near_px: float = pydantic.Field(14.0, gt=0.0)  # search radius at 0 m radar range
+    radius_far_px: float = pydantic.Field(4.0, gt=0.0)  # ... at range_far_m and beyond (linear in between)
+    tolerance_near_m: float = pydantic.Field(5.0, ge=0.0)  # depth agreement at 0 m
+    tolerance_far_m: float = pydantic.Field(16.0, ge=0.0)  # ... at range_far_m and beyond
+    range_far_m: float = pydantic.Field(100.0, gt=0.0)
+    agree_fraction: float = pydantic.Field(0.5, gt=0.0, le=1.0)  # kept if at least this share of the k agree
+    sweeps: int = pydantic.Field(1, ge=1, le=20)  # lidar sweeps accumulated (the keyframe sweep and earlier ones)
+
+
+class LidarDepthParams(StrictModel):
+    """Filter `lidar_depth`: z-test of each radar point against the nearest lidar depth around its pixel."""
+
+    sweeps: int = pydantic.Field(5, ge=1, le=20)  # keyframe lidar sweep + (sweeps - 1) earlier ones (RC-PDA style)
+    move_with_boxes: bool = True  # carry lidar points inside annotated boxes with the box velocity to the camera time
+    window_px: float = pydantic.Field(4.0, gt=0.0)  # half-size of the square around the radar pixel
+    depth_margin_m: float = pydantic.Field(2.0, ge=0.0)  # occluded if the nearest lidar depth is closer by more
+    min_lidar_points: int = pydantic.Field(2, ge=1)  # fewer lidar points in the window than this: no verdict, kept
+
+
+class BoxesParams(StrictModel):
+    """Filter `boxes`: a point whose camera ray enters an annotated box it is not on, more than the margin before the
+    point, is occluded."""
+
+    depth_margin_m: float = pydantic.Field(2.0, ge=0.0)  # along the ray: entry point vs the radar point
+    on_box_margin_m: float = pydantic.Field(0.5, ge=0.0)  # "on a box": inside its footprint grown by this
+
+
+class DopplerParams(StrictModel):
+    """Filter `doppler`: the compensated radial velocity must match static scenery or a box the point lies on."""
+
+    velocity_tolerance_mps: float = pydantic.Field(0.5, gt=0.0)
+    box_margin_m: float = pydantic.Field(1.0, ge=0.0)  # footprint inflation when testing "lies on a box"
+
+
+class CombinedParams(StrictModel):
+    """Filter `combined`: boxes, then doppler, then (when the sample has LIDAR_TOP) lidar_depth; all must keep."""
+
+    boxes: BoxesParams = BoxesParams()
+    doppler: DopplerParams = DopplerParams()
+    lidar_depth: LidarDepthParams = LidarDepthParams()
+    use_lidar: Literal["auto", "always", "never"] = "auto"  # auto: only where the batch's samples have LIDAR_TOP
+
+
+FILTER_NAMES = ("paper", "any", "none", "off", "lidar_neighbours", "lidar_depth", "boxes", "doppler", "combined")
+
+
+class FilterSection(StrictModel):
+    """The radar occlusion filter (star_vlm.filters registry): `name` selects, each filter reads its own params."""
+
+    name: Literal[FILTER_NAMES] = "paper"  # off = none: keep every projected point
+    paper: NeighbourFilterParams = NeighbourFilterParams()
+    any: NeighbourFilterParams = NeighbourFilterParams()
+    lidar_neighbours: LidarNeighboursParams = LidarNeighboursParams()
+    lidar_depth: LidarDepthParams = LidarDepthParams()
+    boxes: BoxesParams = BoxesParams()
+    doppler: DopplerParams = DopplerParams()
+    combined: CombinedParams = CombinedParams()
 
 
 class AnnoSection(StrictModel):
@@ -68,6 +130,9 @@ class ImageSection(StrictModel):
 
     f_norm_px: float = pydantic.Field(1000.0, gt=0.0)
     jpeg_quality: int = pydantic.Field(95, ge=1, le=100)
+    # Shrinking filter: bilinear is 6x faster than OpenCV's area filter at nuScenes' s = 0.79 and differs from it by
+    # 0.2 grey levels on average (below the JPEG noise); "area" for the earlier output.
+    resize: Literal["linear", "area"] = "linear"
 
 
 class MarkerSection(StrictModel):
@@ -129,7 +194,7 @@ class BenchConfig(StrictModel):
 
     radar: RadarSection = RadarSection()
     projection: ProjectionSection = ProjectionSection()
-    occlusion: OcclusionSection = OcclusionSection()
+    filter: FilterSection = FilterSection()
     anno: AnnoSection = AnnoSection()
     ego: EgoSection = EgoSection()
     frames: FramesSection = FramesSection()

@@ -1,9 +1,9 @@
 """Keyframes through the STAR-Bench steps: projection -> occlusion filters -> labels (no I/O, no images).
 
-`radar_queries` and `anno_queries` return every candidate of one keyframe with its masks, so that the QA writer,
-the benchmark and the audits all read the same numbers. `radar_queries_batch`, `anno_queries_batch` and
-`ego_labels_batch` compute the same for a whole `KeyframeBatch` in one pass; `.keyframe(b)` gives keyframe b's
-`RadarQueries` / `AnnoQueries`, equal to the per-keyframe functions' results.
+One path: `radar_queries_batch`, `anno_queries_batch` and `ego_labels_batch` compute every candidate of a whole
+`KeyframeBatch` with its masks in one pass; `.keyframe_queries(b)` gives keyframe b's `RadarQueries` /
+`AnnoQueries`. `radar_queries` / `anno_queries` / `ego_label` are the batch of one record (tests, stress).
+`star_vlm.pipeline_run.run_pipeline` runs these over a dataroot for the bench, the audits and the main job.
 """
 from __future__ import annotations
 
@@ -12,35 +12,19 @@ from dataclasses import dataclass
 import numpy as np
 
 from star_vlm.config import BenchConfig
-from star_vlm.data.batch import KeyframeBatch
+from star_vlm.data.batch import KeyframeBatch, batch_from_records
 from star_vlm.data.records import KeyframeRecord
-from star_vlm.filters import (
-    iou_keep_mask,
-    iou_keep_mask_batch,
-    occlusion_keep_mask,
-    occlusion_keep_mask_batch,
-)
+from star_vlm.data.lidar import LidarSource
+from star_vlm.filters import FilterInputs, apply_filter, iou_keep_mask_batch
 from star_vlm.labels import (
     RadarLabels,
-    anno_motion,
     anno_motion_from_codes,
     ego_speed_mps,
     query_points_global_m,
     radar_labels,
     radial_velocity_camera_mps,
 )
-from star_vlm.projection import (
-    ProjectedRadar,
-    apply_transform,
-    box_corners_m,
-    camera_from_global,
-    in_image,
-    pinhole,
-    project_batch,
-    project_boxes,
-    project_boxes_batch,
-    project_keyframe,
-)
+from star_vlm.projection import ProjectedRadar, box_corners_m, project_batch, project_boxes_batch
 
 
 @dataclass(frozen=True)
@@ -72,38 +56,18 @@ class AnnoQueries:
 
 
 def radar_queries(record: KeyframeRecord, cfg: BenchConfig) -> RadarQueries:
-    projected = project_keyframe(record, cfg.projection.min_depth_m, cfg.projection.border_px)
-    kept = occlusion_keep_mask(projected.uv_px, projected.depth_m, cfg.occlusion.radius_px,
-                               cfg.occlusion.depth_margin_m, cfg.occlusion.mode)
-    return RadarQueries(projected, kept, radar_labels(projected.points))
+    """`radar_queries_batch` of the batch of one keyframe record."""
+    return radar_queries_batch(batch_from_records([record]), cfg).keyframe_queries(0)
 
 
 def anno_queries(record: KeyframeRecord, cfg: BenchConfig) -> AnnoQueries:
-    ann, cam = record.annotations, record.camera
-    corners = box_corners_m(ann.center_global_m, ann.size_wlh_m, ann.rotation_global)
-    xyxy, valid = project_boxes(corners, cam)
-    query = query_points_global_m(ann.center_global_m, ann.size_wlh_m, cfg.anno.query_height_m)
-    query_cam = apply_transform(camera_from_global(cam), query)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        uv = pinhole(query_cam, cam.intrinsic).reshape(-1, 2)
-    inside = in_image(uv, query_cam[:, 2], cam.width_px, cam.height_px, cfg.projection.min_depth_m,
-                      cfg.projection.border_px)
-    cam_position = (cam.global_from_ego @ np.append(cam.ego_from_camera[:3, 3], 1.0))[:3]
-    distance = np.linalg.norm(query - cam_position, axis=1)
-    iou_kept = np.zeros(len(distance), dtype=bool)
-    iou_kept[valid] = iou_keep_mask(xyxy[valid], distance[valid], cfg.anno.iou_threshold)
-    return AnnoQueries(
-        box_xyxy_px=xyxy, box_valid=valid, iou_kept=iou_kept, query_uv_px=uv, query_in_image=inside,
-        distance_m=distance,
-        motion=anno_motion(ann.attributes, ann.velocity_global_mps, cfg.anno.moving_speed_threshold_mps),
-        radial_velocity_mps=radial_velocity_camera_mps(query, ann.velocity_global_mps, cam_position,
-                                                       record.camera_velocity_global_mps),
-    )
+    """`anno_queries_batch` of the batch of one keyframe record."""
+    return anno_queries_batch(batch_from_records([record]), cfg).keyframe_queries(0)
 
 
 def ego_label(record: KeyframeRecord) -> float:
-    """Ego speed at the keyframe camera time, m/s."""
-    return ego_speed_mps(record.ego_velocity_ego_mps)
+    """Ego speed at the keyframe camera time, m/s (NaN where the sample has no ego poses to difference)."""
+    return float(ego_speed_mps(record.ego_velocity_ego_mps))
 
 
 def _bounds(owner: np.ndarray, count: int) -> np.ndarray:
@@ -128,7 +92,8 @@ class RadarQueriesBatch:
                             self.kept[s], RadarLabels(lab.radial_velocity_mps[s], lab.motion[s], lab.distance_m[s]))
 
 
-def radar_queries_batch(batch: KeyframeBatch, cfg: BenchConfig) -> RadarQueriesBatch:
+def radar_queries_batch(batch: KeyframeBatch, cfg: BenchConfig,
+                        lidar: LidarSource | None = None) -> RadarQueriesBatch:
     """`radar_queries` of every keyframe: one projection, one k-d tree, one label pass."""
     kf = batch.sweep_keyframe[batch.point_sweep]
     uv, depth, inside = project_batch(batch.points[:, :3], batch.camera_from_radar[batch.point_sweep],
@@ -137,8 +102,8 @@ def radar_queries_batch(batch: KeyframeBatch, cfg: BenchConfig) -> RadarQueriesB
     kf = kf[inside]
     projected = ProjectedRadar(uv[inside], depth[inside], batch.points[inside], batch.pcd_row[inside],
                                batch.sweep_index[batch.point_sweep[inside]])
-    kept = occlusion_keep_mask_batch(projected.uv_px, projected.depth_m, kf, cfg.occlusion.radius_px,
-                                     cfg.occlusion.depth_margin_m, cfg.occlusion.mode)
+    kept = apply_filter(cfg.filter, FilterInputs(batch, projected.uv_px, projected.depth_m, kf, projected.points,
+                                                 batch.point_sweep[inside], lidar))  # lidar: for the lidar filters
     return RadarQueriesBatch(kf, projected, kept, radar_labels(projected.points), _bounds(kf, len(batch)))
 
 

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from star_vlm.data.records import CameraFrame, KeyframeRecord, RadarSweep
+from star_vlm.data.records import CameraFrame, RadarSweep
 
 
 def invert_rigid(matrix: np.ndarray) -> np.ndarray:
@@ -75,18 +75,6 @@ def project_sweep(sweep: RadarSweep, camera: CameraFrame, min_depth_m: float = 1
     return uv, depth, kept
 
 
-def project_keyframe(record: KeyframeRecord, min_depth_m: float = 1.0, border_px: float = 1.0) -> ProjectedRadar:
-    """All sweeps of a keyframe projected into its camera; only the points inside the image are returned."""
-    parts = []
-    for i, sweep in enumerate(record.sweeps):
-        uv, depth, kept = project_sweep(sweep, record.camera, min_depth_m, border_px)
-        parts.append((uv[kept], depth[kept], sweep.points[kept], sweep.pcd_row[kept], np.full(kept.sum(), i)))
-    if not parts:
-        return ProjectedRadar(np.zeros((0, 2)), np.zeros(0), np.zeros((0, 18)), np.zeros(0, np.int64),
-                              np.zeros(0, np.int64))
-    return ProjectedRadar(*(np.concatenate(arrays) for arrays in zip(*parts)))
-
-
 def camera_from_global(camera: CameraFrame) -> np.ndarray:
     """(4, 4) global -> camera frame at the camera time (steps 3-4)."""
     return invert_rigid(camera.ego_from_camera) @ invert_rigid(camera.global_from_ego)
@@ -99,23 +87,6 @@ def box_corners_m(center_m: np.ndarray, size_wlh_m: np.ndarray, rotation: np.nda
     half_lwh = 0.5 * size_wlh_m[:, [1, 0, 2]]  # (M, 3)
     local = signs[None, :, :] * half_lwh[:, None, :]  # (M, 8, 3)
     return np.einsum("mij,mkj->mki", rotation, local) + center_m[:, None, :]
-
-
-def project_boxes(corners_global_m: np.ndarray, camera: CameraFrame, near_m: float = 0.1) -> tuple[np.ndarray, np.ndarray]:
-    """(xyxy (M, 4) pixel boxes of the corners in front of the camera, clipped to the image; valid (M,) bool)."""
-    m = len(corners_global_m)
-    cam = apply_transform(camera_from_global(camera), corners_global_m.reshape(-1, 3)).reshape(m, 8, 3)
-    front = cam[..., 2] > near_m  # (M, 8)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        uv = pinhole(cam.reshape(-1, 3), camera.intrinsic).reshape(m, 8, 2)
-    big = np.inf
-    lo = np.where(front[..., None], uv, big).min(axis=1)  # (M, 2)
-    hi = np.where(front[..., None], uv, -big).max(axis=1)
-    size = np.array([camera.width_px, camera.height_px], dtype=float)
-    lo, hi = np.clip(lo, 0, size), np.clip(hi, 0, size)
-    xyxy = np.concatenate([lo, hi], axis=1) if m else np.zeros((0, 4))
-    valid = front.any(axis=1) & (xyxy[:, 2] > xyxy[:, 0]) & (xyxy[:, 3] > xyxy[:, 1])
-    return np.where(valid[:, None], xyxy, 0.0), valid
 
 
 def perturb_extrinsic(ego_from_sensor: np.ndarray, yaw_error_rad: float, translation_error_m) -> np.ndarray:
@@ -168,7 +139,7 @@ def project_batch(points_m: np.ndarray, camera_from_sensor_m: np.ndarray, intrin
 
 def project_boxes_batch(corners_global_m: np.ndarray, camera_from_global_m: np.ndarray, intrinsic: np.ndarray,
                         image_size_px: np.ndarray, near_m: float = 0.1) -> tuple[np.ndarray, np.ndarray]:
-    """`project_boxes` with one camera per box: corners (M, 8, 3), camera_from_global_m (M, 4, 4), intrinsic
+    """Box projection with one camera per box: corners (M, 8, 3), camera_from_global_m (M, 4, 4), intrinsic
     (M, 3, 3), image_size_px (M, 2) -> (xyxy (M, 4), valid (M,)). Corners run along the last axis (M, 3, 8) so the
     min / max over them are contiguous reductions."""
     cam = camera_from_global_m[:, :3, :3] @ corners_global_m.transpose(0, 2, 1) + camera_from_global_m[:, :3, 3:4]

@@ -27,9 +27,10 @@ from star_vlm import SCHEMA_VERSION, __version__
 from star_vlm.errors import StarVLMError
 from star_vlm.evaluate.records import TASKS, QARecord, read_qa_files
 from star_vlm.models.inputs import train_batch
-from star_vlm.models.loading import add_lora, load_model, save_model
-from star_vlm.models.processor import load_processor, set_pixel_budget
+from star_vlm.models.loading import add_lora, load_model, save_model, set_determinism
+from star_vlm.models.processor import load_processor, save_processor, set_pixel_budget
 from star_vlm.models.tiny import build_tiny
+from star_vlm.models.visual import VisualEncoder, VisualOptions
 from star_vlm.train_config import TrainConfig
 
 FINAL_DIR = "final"
@@ -56,8 +57,9 @@ def task_pools(cfg: TrainConfig) -> dict[str, list[QARecord]]:
 def sample_sequence(pools: dict[str, list[QARecord]], cfg: TrainConfig, n: int) -> list[QARecord]:
     """`n` records: a task drawn by the mixture shares, then a record uniformly from that task (seeded).
 
-    With `data.balance_motion`, a motion record is drawn from 'moving' or 'static' with equal probability first,
-    so a majority class (static scenery dominates radar returns) cannot be learnt as a constant answer.
+    With `data.balance_motion`, a motion record is drawn from 'moving' (probability `data.moving_share`) or
+    'static' first, so a majority class (static scenery dominates radar returns) cannot be learnt as a constant
+    answer.
     """
     tasks = list(pools)
     shares = np.array([getattr(cfg.data.mixture, t) for t in tasks], dtype=float)
@@ -70,7 +72,8 @@ def sample_sequence(pools: dict[str, list[QARecord]], cfg: TrainConfig, n: int) 
     for t, v in zip(drawn, u[:, 1]):
         pool = pools[tasks[t]]
         if balance and tasks[t] == "motion":
-            pool, v = (classes["moving"], 2 * v) if v < 0.5 else (classes["static"], 2 * v - 1)
+            m = cfg.data.moving_share
+            pool, v = (classes["moving"], v / m) if v < m else (classes["static"], (v - m) / (1 - m))
         out.append(pool[min(int(v * len(pool)), len(pool) - 1)])
     return out
 
@@ -116,6 +119,7 @@ def train(cfg: TrainConfig) -> Path:
     from accelerate import Accelerator
 
     use_bf16 = cfg.model.bf16 and torch.cuda.is_available() and torch.cuda.is_bf16_supported()
+    set_determinism(cfg.torch_threads)
     acc = Accelerator(mixed_precision="bf16" if use_bf16 else "no")
     out = Path(cfg.output_dir)
     pools = task_pools(cfg)
@@ -135,7 +139,7 @@ def train(cfg: TrainConfig) -> Path:
         start_step = json.loads((existing[-1] / "trainer_state.json").read_text())["step"]
     if acc.is_main_process:
         out.mkdir(parents=True, exist_ok=True)
-        processor.save_pretrained(out / "processor")
+        save_processor(processor, out / "processor")
         (out / "train_config.json").write_text(json.dumps(cfg.model_dump(mode="json"), indent=2) + "\n")
 
     # Data order: micro-batch m of process p is a fixed slice of one seeded sequence, so resume is exact.
@@ -148,9 +152,11 @@ def train(cfg: TrainConfig) -> Path:
         return sequence[begin:begin + o.batch_size]
 
     micro_ids = list(range(start_step * o.grad_accum_steps, o.max_steps * o.grad_accum_steps))
+    encoder = VisualEncoder(processor, VisualOptions.of(cfg.data))
+    encoder.prepare(sorted({r.id: r for r in sequence}.values(), key=lambda r: r.id))
     loader = torch.utils.data.DataLoader(
         micro_ids, batch_size=None, num_workers=cfg.data.num_workers,
-        collate_fn=lambda m: train_batch(processor, micro_batch(m), cfg.data.max_frames, cfg.data.max_pixels))
+        collate_fn=lambda m: train_batch(encoder, micro_batch(m)))
     batches = iter(loader)
 
     model.train()

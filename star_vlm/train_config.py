@@ -34,11 +34,16 @@ class DataSettings(StrictModel):
     split: str = "train"
     sources: tuple[Literal["radar", "anno", "ego"], ...] = ("radar",)
     mixture: TaskMixture = TaskMixture()
-    balance_motion: bool = False  # draw motion records class-balanced (moving / static equally often)
+    balance_motion: bool = False  # draw motion records by class first (see moving_share)
+    moving_share: float = pydantic.Field(0.5, gt=0, lt=1)  # with balance_motion: share of 'moving' motion draws
     max_frames: int = pydantic.Field(2, ge=1)  # last K frames of each record (keyframe last)
     min_pixels: int = pydantic.Field(32 * 32, ge=1)  # per frame, after resizing
     max_pixels: int = pydantic.Field(128 * 128, ge=1)
     num_workers: int = pydantic.Field(0, ge=0)  # DataLoader workers for decoding + image processing
+    # Input options (star_vlm.models.visual); leave them off for real checkpoints, which expect the records' images.
+    cache_images: bool = False  # processor patches of shared frames (and marker crops) computed once, kept in memory
+    marker_crop_px: int = pydantic.Field(0, ge=0)  # > 0: a crop of this side around the queried pixel, per frame
+    stack_frames: bool = False  # the 2 frames as the temporal slices of one patch (as Qwen-VL encodes video)
 
     @pydantic.model_validator(mode="after")
     def _check(self) -> "DataSettings":
@@ -72,6 +77,7 @@ class TrainConfig(StrictModel):
     keep_checkpoints: int = pydantic.Field(2, ge=1)
     log_every_steps: int = pydantic.Field(5, ge=1)
     resume: bool = True  # continue from the newest checkpoint in output_dir if there is one
+    torch_threads: int = pydantic.Field(2, ge=1)  # intra-op threads on CPU: results depend on the thread count
 
 
 def load_train_config(path: str | Path, overrides: list[str] | None = None) -> TrainConfig:

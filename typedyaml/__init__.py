@@ -62,15 +62,27 @@ def validate(model: type[M], data: Any, source: str) -> M:
 
 
 def load_yaml(path: str | Path) -> dict[str, Any]:
-    """Read a YAML mapping; ConfigError naming the file if it is missing or unparseable."""
+    """Read a YAML mapping; ConfigError naming the file if it is missing, unparseable, empty (a config that means
+    "all defaults" says so with `{}`) or not a mapping at the top level."""
     path = Path(path)
     if not path.is_file():
         raise ConfigError(f"{path}: config file not found")
     try:
         data = yaml.safe_load(path.read_text())
     except yaml.YAMLError as exc:
-        raise ConfigError(f"{path}: not valid YAML: {exc}") from None
-    return {} if data is None else data
+        raise ConfigError(f"{path}: not valid YAML: {' '.join(str(exc).split())}") from None
+    except UnicodeDecodeError:
+        raise ConfigError(f"{path}: not a text file (expected UTF-8 YAML)") from None
+    if data is None:
+        raise ConfigError(f"{path}: config file is empty (write '{{}}' to take every default)")
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path}: expected a mapping (key: value) at the top level, got a YAML "
+                          f"{_yaml_kind(data)}")
+    return data
+
+
+def _yaml_kind(value: Any) -> str:
+    return {list: "list", str: "string", int: "number", float: "number", bool: "boolean"}.get(type(value), type(value).__name__)
 
 
 def apply_overrides(data: dict[str, Any], overrides: list[str], source: str) -> dict[str, Any]:
@@ -95,8 +107,6 @@ def apply_overrides(data: dict[str, Any], overrides: list[str], source: str) -> 
 def load_config(model: type[M], path: str | Path, overrides: list[str] | None = None) -> M:
     """A YAML file plus `key.path=value` overrides, validated into `model`; ConfigError naming the file and key."""
     data = load_yaml(path)
-    if not isinstance(data, dict):
-        raise ConfigError(f"{path}: expected a mapping at the top level, got {type(data).__name__}")
     return validate(model, apply_overrides(data, list(overrides or []), f"{path} (--set)"), str(path))
 
 

@@ -7,10 +7,37 @@ projection:
   camera_channel: CAM_FRONT
   min_depth_m: 1.0       # devkit map_pointcloud_to_image
   border_px: 1.0         # devkit keeps 1 < u < W - 1, 1 < v < H - 1
-occlusion:
-  mode: nearest          # paper: nearest neighbour in image coordinates | any | off
-  radius_px: 30.0        # N, original image pixels
-  depth_margin_m: 0.3    # tau
+filter:                  # radar occlusion filter (docs/FILTERS.md); name selects, each filter reads its own section
+  name: paper            # paper | any | none (= off) | lidar_neighbours | lidar_depth | boxes | doppler | combined
+  paper:                 # paper: nearest neighbour in image coordinates
+    radius_px: 30.0      # N, original image pixels
+    depth_margin_m: 0.3  # tau
+  any:                   # any neighbour within N closer by tau
+    radius_px: 30.0
+    depth_margin_m: 0.3
+  lidar_neighbours:      # Lin et al. IROS 2020
+    neighbours: 3
+    radius_near_px: 14.0
+    radius_far_px: 4.0
+    tolerance_near_m: 5.0
+    tolerance_far_m: 16.0
+    range_far_m: 100.0
+    agree_fraction: 0.5
+    sweeps: 1
+  lidar_depth:           # z-test against accumulated lidar depth
+    sweeps: 5
+    move_with_boxes: true
+    window_px: 4.0
+    depth_margin_m: 2.0
+    min_lidar_points: 2
+  boxes:                 # ray from the camera enters an annotated box the point is not on
+    depth_margin_m: 2.0
+    on_box_margin_m: 0.5
+  doppler:               # compensated radial velocity matches neither a box nor static scenery
+    velocity_tolerance_mps: 0.5
+    box_margin_m: 1.0
+  combined:              # boxes AND doppler AND lidar_depth (lidar where the sample has it: auto | always | never)
+    use_lidar: auto
 anno:
   category_prefixes: [vehicle., human.pedestrian.]
   iou_threshold: 0.3     # paper

@@ -31,11 +31,15 @@ radar:
   rate_hz: 13.0
   phase_s: 0.031
   fov_zones:
-  - {half_angle_deg: 9.0, max_range_m: 250.0, gain_db: 0.0}
-  - {half_angle_deg: 45.0, max_range_m: 70.0, gain_db: -6.0}
-  - {half_angle_deg: 60.0, max_range_m: 20.0, gain_db: -12.0}
+  - {half_angle_deg: 9.0, max_range_m: 250.0, gain_db: 0.0, range_resolution_m: 1.79, azimuth_resolution_deg: 1.6}
+  - {half_angle_deg: 45.0, max_range_m: 70.0, gain_db: -6.0, range_resolution_m: 0.39, azimuth_resolution_deg: 4.5}
+  - {half_angle_deg: 60.0, max_range_m: 20.0, gain_db: -12.0, range_resolution_m: 0.39, azimuth_resolution_deg: 12.3}
   min_range_m: 0.25
   beam_edge_loss_db: 3.0
+  sidelobe_margin_deg: 3.0
+  sidelobe_loss_db: 15.0
+  ground_reflection_coefficient: 0.4
+  wavelength_m: 0.0039
   reference_snr_db: 5.0
   reference_range_m: 100.0
   false_alarm_probability: 1.0e-06
@@ -45,6 +49,8 @@ radar:
   azimuth_cell_deg: 1.6
   max_points_per_vehicle: 6
   max_points_per_scenery: 4
+  max_points_per_building: 30
+  building_aspect_exponent: 0.5
   scatterer_rcs_spread_db: 3.0
   face_aspect_exponent: 2.5
   corner_gain_db: 3.0
@@ -62,19 +68,54 @@ radar:
   clutter_rate_per_sweep: 3.0
   clutter_rcs_mean_dbsm: -4.0
   clutter_rcs_std_db: 4.0
-  clutter_velocity_std_mps: 0.5
+  clutter_velocity_std_mps: 0.1
   ghost_probability: 0.15
   ghost_loss_db: 6.0
   ghost_max_guardrail_distance_m: 15.0
   stationary_threshold_mps: 0.5
   crossing_angle_deg: 60.0
-  stationary_candidate_probability: 0.25
+  stationary_candidate_probability: 0.2
+  weak_candidate_probability: 0.5
   stopped_label_probability: 0.5
-  dyn_prop_error_rate: 0.03
-  real_invalid_rate: 0.02
-  real_ambiguous_rate: 0.02
-  clutter_invalid_probability: 0.7
-  clutter_ambiguous_probability: 0.5
-  ghost_invalid_probability: 0.6
-  ghost_ambiguous_probability: 0.4
+  dyn_prop_error_rate: 0.01
+  low_rcs_threshold_dbsm: 0.0
+  child_margin_db: 10.0
+  ghost_invalid_probability: 0.1
+  ambiguity_snr_db: 9.0
+  position_rms_floor_m: 0.65
+  range_rms_snr_scale: 2.0
+  azimuth_rms_floor_deg: 0.8
+  azimuth_rms_snr_scale: 1.0
+  velocity_rms_floor_mps: 0.3
+  velocity_rms_snr_scale_mps: 0.5
+  lateral_velocity_rms_code: 3
 
+# Velodyne HDL-32E as nuScenes LIDAR_TOP (see simradar/lidar/config.py for each parameter's meaning and unit).
+lidar:
+  enabled: true
+  channel: LIDAR_TOP
+  translation_ego_m: [0.943713, 0.0, 1.84023]
+  rotation_ego_wxyz: [0.7077955119163518, -0.006492242056004365, 0.010646214713995808, -0.7063073142877817]
+  rate_hz: 20.0
+  phase_s: 0.05
+  beams: 32
+  elevation_min_deg: -30.67
+  elevation_max_deg: 10.67
+  firing_period_us: 46.08
+  rotation_jitter_rel: 0.0008
+  start_azimuth_deg: 180.0
+  min_range_m: 0.3
+  max_range_m: 100.0
+  usable_range_m: 70.0
+  reference_reflectivity: 0.1
+  incidence_exponent: 0.3
+  range_noise_m: 0.02
+  ground_reflectivity: 0.1
+  vehicle_reflectivity: 0.15
+  guardrail_reflectivity: 0.2
+  post_reflectivity: 0.2
+  sign_reflectivity: 0.9
+  building_reflectivity: 0.15
+  intensity_speckle_db: 2.0
+  ego_roof_center_ego_m: [0.94, 0.0, 0.76]
+  ego_roof_size_wlh_m: [1.3, 1.3, 1.52]

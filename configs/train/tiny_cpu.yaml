@@ -26,13 +26,17 @@ model:
 data:
   qa_files: [bench/qa_radar.jsonl, bench/qa_ego.jsonl]
   split: train
-  sources: [radar, ego]
+  sources: [radar, anno, ego]
   mixture: {motion: 0.4, radial_velocity: 0.4, ego_velocity: 0.2}
   balance_motion: true   # radar motion labels are ~80% static: without balancing the model answers 'static' always
+  moving_share: 0.4
   max_frames: 2          # last two frames (the keyframe with the arrow last)
   min_pixels: 4096
   max_pixels: 28672      # ~224x128 per frame: 14x8 patches of 16 px, 28 visual tokens after the 2x2 merge
   num_workers: 0
+  cache_images: true     # patches of each frame computed once (star_vlm.models.visual)
+  marker_crop_px: 64     # + a 64 px crop around the queried pixel at full working resolution, per frame
+  stack_frames: true     # the 2 frames as the 2 temporal slices of one patch: the patch embedding sees the motion
 optim:
   lr: 1.0e-3
   weight_decay: 0.01

@@ -79,13 +79,17 @@ def ground_grain(camera: CameraConfig, amplitude_dn: float = 14.0, max_range_m: 
     tile = _tile()
     # Ground points in reach lie within max_range_m (+ the camera's offset from the ego origin) of the ego.
     reach = int(np.ceil((max_range_m + np.hypot(centre_m[0], centre_m[1])) / TEXEL_M)) + 2
-    size = TILE_TEXELS + 2 * reach
-    index = (np.arange(size) - reach) % TILE_TEXELS
     levels = np.round(TILE_ZERO + TILE_LEVELS * tile / np.abs(tile).max()).astype(np.uint8)
     weight = (amplitude_dn * fade * np.abs(tile).max() / TILE_LEVELS).astype(np.float32)
     bias = weight * np.float32(TILE_ZERO)
+    # Texel (i, j) of the repeated tile is tile texel ((i, j) - reach) mod TILE_TEXELS: a wrapped pad, whole rows
+    # and blocks copied at a time (fancy indexing of the 15 M texels costs several times more at every start-up).
+    repeats = -(-reach // TILE_TEXELS)  # whole tiles on each side (1 unless the reach passes one tile)
+    repeated = np.tile(levels, (2 * repeats + 1, 2 * repeats + 1))
+    first = repeats * TILE_TEXELS - reach
+    size = TILE_TEXELS + 2 * reach
     return GroundGrain(row0, homography, weight, bias, bias - np.float32(128.0), tile,
-                       np.ascontiguousarray(levels[index[:, None], index[None, :]]), reach)
+                       np.ascontiguousarray(repeated[first : first + size, first : first + size]), reach)
 
 
 def _levels(grain: GroundGrain, ego: EgoState) -> np.ndarray:

@@ -14,7 +14,7 @@ import numpy as np
 from simradar import SCHEMA_VERSION, __version__
 from simradar.errors import SimulationInputError
 from simradar.export import layout
-from simradar.export.files import encode_png, write_bytes_atomic, write_json_atomic
+from simradar.export.files import encode_png, json_bytes, write_bytes_atomic, write_json_atomic
 from simradar.export.schema import TABLE_NAMES, attribute_rows, category_rows, check_rows, make_token, visibility_rows
 from simradar.export.tables import calibrated_sensor_rows, sensor_rows
 
@@ -44,7 +44,7 @@ def check_resumable(root: Path, config: Any) -> None:
     recorded = json.loads(path.read_text())
     wanted = manifest(config, complete=False)
     for key in ("package_version", "schema_version", "seed", "config"):
-        if recorded.get(key) != json.loads(json.dumps(wanted[key])):
+        if recorded.get(key) != json.loads(json_bytes(wanted[key])):  # as written: floats rounded
             raise DatasetStateError(f"{path}: '{key}' differs from this run's; use --overwrite to start again")
 
 
@@ -79,6 +79,46 @@ class InstanceRegistry:
         return MappingProxyType(self._index)
 
 
+class SceneInstances:
+    """One scene's view of the dataset's InstanceRegistry, what a SceneWriter takes as its registry.
+
+    `ids` lists the bodies this scene has met, in first-seen order, whatever earlier scenes registered: that list
+    (the scene fragment's "instances") depends on the scene alone, so scenes can be simulated in any order or on
+    any machine, and extending a registry with the fragments in scene order always gives the same dataset-wide
+    indices. `SceneInstances.fixed(index)` (sharded runs: the indices were worked out beforehand from every
+    scene's traffic) makes a body missing from `index` an error instead of a new entry.
+    """
+
+    def __init__(self, registry: InstanceRegistry):
+        self._registry: InstanceRegistry | None = registry
+        self._fixed: Mapping[str, int] | None = None
+        self.ids: list[str] = []
+        self._seen: set[str] = set()
+
+    @classmethod
+    def fixed(cls, index: Mapping[str, int]) -> "SceneInstances":
+        view = cls(InstanceRegistry())
+        view._registry, view._fixed = None, MappingProxyType(dict(index))
+        return view
+
+    def index_of(self, body_id: str) -> int:
+        if self._fixed is None:
+            index = self._registry.index_of(body_id)
+        elif body_id in self._fixed:
+            index = self._fixed[body_id]
+        else:
+            raise RuntimeError(f"instance {body_id!r} has no prepared index: the traffic differs between the two "
+                               "passes of a sharded run")
+        if body_id not in self._seen:
+            self._seen.add(body_id)
+            self.ids.append(body_id)
+        return index
+
+    @property
+    def mapping(self) -> Mapping[str, int]:
+        return self._fixed if self._fixed is not None else self._registry.mapping
+
+
 def read_fragment(root: Path, scene_index: int) -> dict | None:
     """A finished scene's fragment, or None if that scene has not finished."""
     path = root / layout.fragment_path(scene_index)
@@ -96,8 +136,8 @@ def assemble(root: Path, config: Any, n_scenes: int) -> None:
     tables["category"] = category_rows()
     tables["attribute"] = attribute_rows()
     tables["visibility"] = visibility_rows()
-    tables["sensor"] = sensor_rows(rig.camera, rig.radar)
-    tables["calibrated_sensor"] = calibrated_sensor_rows(config.seed, rig.camera, rig.radar)
+    tables["sensor"] = sensor_rows(rig.camera, rig.radar, rig.lidar)
+    tables["calibrated_sensor"] = calibrated_sensor_rows(config.seed, rig.camera, rig.radar, rig.lidar)
     registry = InstanceRegistry()
     ego_motion, annotation_motion = [], []
     for fragment in fragments:
@@ -123,3 +163,22 @@ def assemble(root: Path, config: Any, n_scenes: int) -> None:
     write_json_atomic(root / layout.ego_motion_path(export.version), ego_motion)
     write_json_atomic(root / layout.annotation_motion_path(export.version), annotation_motion)
     write_json_atomic(root / layout.manifest_path(), manifest(config, complete=True))
+
+
+def merge(root: Path) -> int:
+    """Assemble `root` from its fragments with the config its manifest recorded (`simradar merge`): for runs whose
+    scenes were written on several machines into per-node folders and then copied together. Returns the scene
+    count; DatasetStateError if the manifest is missing or a scene has no fragment."""
+    from simradar.config import SimConfig
+
+    root = Path(root)
+    path = root / layout.manifest_path()
+    if not path.is_file():
+        raise DatasetStateError(f"{root}: no {layout.manifest_path()}; not a simradar run to merge")
+    recorded = json.loads(path.read_text())
+    if recorded.get("package_version") != __version__ or recorded.get("schema_version") != SCHEMA_VERSION:
+        raise DatasetStateError(f"{path}: written by simradar {recorded.get('package_version')} (schema "
+                                f"{recorded.get('schema_version')}); this is {__version__} (schema {SCHEMA_VERSION})")
+    config = SimConfig.model_validate(recorded["config"])
+    assemble(root, config, config.scenes)
+    return config.scenes

@@ -1,23 +1,27 @@
 """Atomic, deterministic file writers: every file is written to a temp file in its own folder, then `os.replace`d.
 
-Determinism: JSON with sorted keys and floats rounded to fixed decimals; PNG and JPEG through OpenCV with fixed
-parameters; `.npz` through a zip writer with a fixed entry date (numpy's own `savez` stamps the current time).
+Determinism: JSON with sorted keys and floats rounded to fixed decimals; JPEG through OpenCV with fixed parameters,
+PNG by `encode_png` (one zlib-ng stream at a fixed level); `.npz` through a zip writer with a fixed entry date
+(numpy's own `savez` stamps the current time).
 """
 from __future__ import annotations
 
 import io
 import json
 import os
+import struct
 import zipfile
 from pathlib import Path
 from typing import Any
 
 import cv2
 import numpy as np
+from zlib_ng import zlib_ng
 
 TEMP_SUFFIX = ".simradar-tmp"
 FLOAT_DECIMALS = 6  # JSON floats: micrometres, micro-metres-per-second, 1e-6 quaternion components
 _ZIP_DATE = (1980, 1, 1, 0, 0, 0)
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
 
 def write_bytes_atomic(path: Path, data: bytes) -> None:
@@ -75,18 +79,31 @@ def encode_jpeg(rgb: np.ndarray, quality: int) -> bytes:
     return buf.tobytes()
 
 
+def _png_chunk(kind: bytes, data: bytes) -> bytes:
+    return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib_ng.crc32(data, zlib_ng.crc32(kind)))
+
+
 def encode_png(image: np.ndarray) -> bytes:
-    """(H, W) uint8/uint16 or (H, W, 3) uint8 RGB image -> PNG bytes (deterministic, lossless; zlib level 1 with the
-    RLE strategy and the fixed SUB filter: the truth maps are piecewise constant, and OpenCV's default adaptive
-    filtering costs 3x more time for smaller files)."""
+    """(H, W) uint8/uint16 or (H, W, 3) uint8 RGB image -> PNG bytes (deterministic, lossless).
+
+    Written here rather than by OpenCV: rows unfiltered (PNG filter 0) and one zlib-ng level-1 stream, 4-5x
+    faster than OpenCV's libpng + zlib at its fastest settings on the piecewise-constant truth maps (see
+    benchmarks/bench_generate.py), for files about 1.5x larger. Any PNG reader decodes the same values."""
     image = np.asarray(image)
-    if image.ndim == 3:
-        image = image[..., ::-1]
-    ok, buf = cv2.imencode(".png", np.ascontiguousarray(image), [cv2.IMWRITE_PNG_COMPRESSION, 1, cv2.IMWRITE_PNG_STRATEGY, cv2.IMWRITE_PNG_STRATEGY_RLE,
-                                                                 cv2.IMWRITE_PNG_FILTER, cv2.IMWRITE_PNG_FILTER_SUB])
-    if not ok:
-        raise ValueError("PNG encoding failed")
-    return buf.tobytes()
+    if image.dtype not in (np.uint8, np.uint16) or not (image.ndim == 2 or (image.ndim == 3 and image.shape[2] == 3)):
+        raise ValueError(f"encode_png takes (H, W) uint8/uint16 or (H, W, 3) uint8, got {image.shape} {image.dtype}")
+    if image.ndim == 3 and image.dtype != np.uint8:
+        raise ValueError("encode_png: RGB images must be uint8")
+    height, width = image.shape[:2]
+    channels = 1 if image.ndim == 2 else 3
+    row_bytes = width * channels * image.dtype.itemsize
+    rows = np.empty((height, row_bytes + 1), np.uint8)  # each row: filter byte 0, then the samples big-endian
+    rows[:, 0] = 0
+    rows[:, 1:].view(image.dtype.newbyteorder(">")).reshape(image.shape)[...] = image
+    colour_type = 0 if channels == 1 else 2  # greyscale / truecolour
+    header = struct.pack(">IIBBBBB", width, height, 8 * image.dtype.itemsize, colour_type, 0, 0, 0)
+    return b"".join([PNG_SIGNATURE, _png_chunk(b"IHDR", header), _png_chunk(b"IDAT", zlib_ng.compress(rows, 1)),
+                     _png_chunk(b"IEND", b"")])
 
 
 def npz_bytes(arrays: dict[str, np.ndarray]) -> bytes:

@@ -21,6 +21,12 @@ def radar_truth_path(channel: str, pcd_filename: str) -> str:
     return f"truth/{channel}/{stem(pcd_filename)}.npz"
 
 
+def lidar_truth_path(channel: str, bin_filename: str) -> str:
+    """truth/<channel>/<name without .pcd.bin>.npz."""
+    name = PurePosixPath(bin_filename).name
+    return f"truth/{channel}/{name.removesuffix('.pcd.bin')}.npz"
+
+
 def depth_truth_path(channel: str, jpg_filename: str) -> str:
     return f"truth/{channel}/{stem(jpg_filename)}_depth.png"
 

@@ -1,8 +1,11 @@
 """The nuScenes radar `.pcd` format (v0.7, binary), as read by `nuscenes.utils.data_classes.RadarPointCloud.from_file`.
 
-Layout: an 11-line ASCII header, then one packed 43-byte little-endian record per point (`<fffbhfffffbbbbbbbb`),
-then one trailing byte (the devkit's reader asserts that every field ends strictly before the end of the data).
-A sweep without detections is written as a single point whose float fields are NaN: the devkit reads it as empty.
+Layout, byte for byte that of real nuScenes radar files: an 11-line ASCII header, one packed 43-byte little-endian
+record per point (`<fffbhfffffbbbbbbbb`), then zero bytes up to exactly 4096 + 43 N bytes in total, so that
+N = (size - 4096) / 43 counts the points of a simulated file as of a real one (the devkit's reader needs at least one
+byte after the last field; the padding, at least 4096 - header >= 3500 bytes, provides it).
+A sweep without detections is written as a single point whose float fields are NaN, as real files do: the devkit
+reads it as empty.
 Points are (N,) structured arrays here; the (18, N) layout of the devkit exists only in its reader.
 """
 from __future__ import annotations
@@ -31,7 +34,7 @@ RADAR_FIELDS: tuple[tuple[str, str], ...] = (
 )
 PCD_DTYPE = np.dtype(list(RADAR_FIELDS))  # packed: itemsize 43
 assert PCD_DTYPE.itemsize == 43
-TRAILING_BYTE = b"\n"
+PCD_BLOCK_BYTES = 4096  # a radar pcd is 4096 + 43 N bytes: header and zero padding fill the first 4096
 
 
 class PcdError(ValueError):
@@ -78,7 +81,8 @@ def encode_pcd(points: np.ndarray) -> bytes:
         packed[name] = points[name]
     if len(packed) == 0:
         packed = empty_points()
-    return _header(len(packed)) + packed.tobytes() + TRAILING_BYTE
+    header, records = _header(len(packed)), packed.tobytes()
+    return header + records + bytes(PCD_BLOCK_BYTES - len(header))
 
 
 def decode_pcd(data: bytes) -> np.ndarray:
@@ -88,8 +92,8 @@ def decode_pcd(data: bytes) -> np.ndarray:
         raise PcdError("not an 11-line binary radar pcd header")
     n_points = int(lines[9].split()[1])
     body = lines[11]
-    if len(body) != n_points * PCD_DTYPE.itemsize + len(TRAILING_BYTE):
-        raise PcdError(f"pcd body has {len(body)} bytes, expected {n_points} x 43 + 1")
+    if len(data) != PCD_BLOCK_BYTES + n_points * PCD_DTYPE.itemsize:
+        raise PcdError(f"pcd has {len(data)} bytes, expected 4096 + {n_points} x 43")
     points = np.frombuffer(body[: n_points * PCD_DTYPE.itemsize], dtype=PCD_DTYPE).copy()
     if n_points == 1 and np.isnan(points["x"][0]):
         return points[:0]

@@ -17,6 +17,7 @@ from simradar.export.schema import (
     make_token,
 )
 from simradar.geometry import quaternion_from_rotation, rotation_z
+from simradar.lidar.config import LidarConfig
 from simradar.radar.config import RadarConfig
 from simradar.world import EgoState
 
@@ -29,20 +30,25 @@ def calibrated_sensor_token(seed: int, channel: str) -> str:
     return make_token(seed, "calibrated_sensor", channel)
 
 
-def sensor_rows(camera: CameraConfig, radar: RadarConfig) -> list[dict]:
-    return [
+def sensor_rows(camera: CameraConfig, radar: RadarConfig, lidar: LidarConfig | None = None) -> list[dict]:
+    """The sensor table; the lidar's row only when it is enabled."""
+    rows = [
         {"token": sensor_token(camera.channel), "channel": camera.channel, "modality": "camera"},
         {"token": sensor_token(radar.channel), "channel": radar.channel, "modality": "radar"},
     ]
+    if lidar is not None and lidar.enabled:
+        rows.append({"token": sensor_token(lidar.channel), "channel": lidar.channel, "modality": "lidar"})
+    return rows
 
 
-def calibrated_sensor_rows(seed: int, camera: CameraConfig, radar: RadarConfig) -> list[dict]:
-    """Sensor -> ego extrinsics (translation m, rotation wxyz) and the camera matrix; [] for the radar."""
+def calibrated_sensor_rows(seed: int, camera: CameraConfig, radar: RadarConfig,
+                           lidar: LidarConfig | None = None) -> list[dict]:
+    """Sensor -> ego extrinsics (translation m, rotation wxyz) and the camera matrix; [] for the radar and lidar."""
     rows = []
-    for channel, extrinsic, intrinsic in (
-        (camera.channel, camera.extrinsic, camera.intrinsic.tolist()),
-        (radar.channel, radar.extrinsic, []),
-    ):
+    sensors = [(camera.channel, camera.extrinsic, camera.intrinsic.tolist()), (radar.channel, radar.extrinsic, [])]
+    if lidar is not None and lidar.enabled:
+        sensors.append((lidar.channel, lidar.extrinsic, []))
+    for channel, extrinsic, intrinsic in sensors:
         rows.append(
             {
                 "token": calibrated_sensor_token(seed, channel),
@@ -130,6 +136,7 @@ class SceneTables:
     def add_annotation(
         self, sample_index: int, instance_token: str, category: str, center_global_m: np.ndarray,
         size_wlh_m: np.ndarray, yaw_global_rad: float, attribute: str, visibility: str, num_radar_pts: int,
+        num_lidar_pts: int = 0,
     ) -> str:
         """One sample_annotation row (box in the global frame); returns its token."""
         token = make_token(self.seed, self.scene_index, "sample_annotation", sample_index, instance_token)
@@ -144,7 +151,7 @@ class SceneTables:
                 "translation": np.asarray(center_global_m, float).tolist(),
                 "size": np.asarray(size_wlh_m, float).tolist(),
                 "rotation": yaw_quaternion(yaw_global_rad),
-                "num_lidar_pts": 0,
+                "num_lidar_pts": int(num_lidar_pts),
                 "num_radar_pts": int(num_radar_pts),
                 "_sample_index": sample_index,
             }

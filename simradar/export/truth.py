@@ -1,4 +1,5 @@
-"""Truth file contents: radar truth arrays (truth/RADAR_FRONT/*.npz), depth maps as PNG, annotation attributes."""
+"""Truth file contents: radar and lidar truth arrays (truth/RADAR_FRONT/*.npz, truth/LIDAR_TOP/*.npz), depth maps as
+PNG, annotation attributes."""
 from __future__ import annotations
 
 from typing import Any
@@ -47,3 +48,21 @@ def radar_truth_arrays(sweep: Any, visible: np.ndarray, camera_token: str) -> di
         "camera_token": np.asarray(camera_token, dtype="<U32"),
     }
     return {key: arrays[key] for key in RADAR_TRUTH_KEYS}
+
+
+LIDAR_TRUTH_KEYS = ("range_m", "kind", "instance", "instance_ids")
+
+
+def lidar_truth_arrays(sweep: Any, instance: np.ndarray, instance_ids: np.ndarray) -> dict[str, np.ndarray]:
+    """The arrays of a lidar truth .npz: range_m, kind, instance aligned with the rows of the .pcd.bin.
+
+    `instance` (N,) is 0 for no body (ground, no return), else i: the body `instance_ids[i - 1]` (M,) (vehicle
+    instance tokens and 'scenery/...' ids of the bodies hit in this sweep)."""
+    n = len(sweep.points)
+    arrays = {
+        "range_m": np.asarray(sweep.range_m, dtype=np.float32).reshape(n),
+        "kind": np.asarray(sweep.kind, dtype=np.uint8).reshape(n),
+        "instance": np.asarray(instance, dtype=np.uint16).reshape(n),
+        "instance_ids": np.asarray(instance_ids, dtype="<U64").reshape(-1),
+    }
+    return {key: arrays[key] for key in LIDAR_TRUTH_KEYS}

@@ -54,13 +54,16 @@ class Clutter:
 
 
 def clutter(radar: RadarConfig, rng: np.random.Generator) -> Clutter:
-    """A Poisson number of false alarms spread uniformly over the area of the FOV zones, weak and static-looking."""
+    """A Poisson number of false alarms, weak and static-looking, spread uniformly over the range-azimuth cells of the
+    scans: a CFAR detector has the same false-alarm probability in every cell, and cells are polar (range bins x
+    azimuth bins), so false alarms are uniform in range and azimuth, zone by zone in proportion to its cell count."""
     k = int(rng.poisson(radar.clutter_rate_per_sweep))
     half = np.radians([z.half_angle_deg for z in radar.fov_zones])
     rmax = np.array([z.max_range_m for z in radar.fov_zones])
-    area = half * rmax**2
-    zone = rng.choice(len(area), size=k, p=area / area.sum())
-    r = np.sqrt(rng.uniform((radar.min_range_m / rmax[zone]) ** 2, 1.0, k)) * rmax[zone]
+    cells = (rmax / [z.range_resolution_m for z in radar.fov_zones]) * (
+        2.0 * half / np.radians([z.azimuth_resolution_deg for z in radar.fov_zones]))
+    zone = rng.choice(len(cells), size=k, p=cells / cells.sum())
+    r = rng.uniform(radar.min_range_m, rmax[zone], k)
     az = rng.uniform(-1.0, 1.0, k) * half[zone]
     pos = np.column_stack([r * np.cos(az), r * np.sin(az), np.zeros(k)])
     v = rng.normal(0.0, radar.clutter_velocity_std_mps, k)

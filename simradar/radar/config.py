@@ -22,6 +22,10 @@ class FovZone(StrictModel):
     half_angle_deg: float = pydantic.Field(gt=0, le=90)  # half of the zone's FOV; a full FOV is <= 180 deg
     max_range_m: float = pydantic.Field(gt=0)
     gain_db: float = 0.0  # two-way antenna gain of this beam relative to `RadarConfig.reference_snr_db`
+    # Resolution cell of the scan behind this zone (ARS 408-21 data sheet: far scan 1.79 m / 1.6 deg, near scan
+    # 0.39 m / 4.5 deg at +-45 deg, 12.3 deg at +-60 deg): two clusters closer than one cell in both are not resolved.
+    range_resolution_m: float = pydantic.Field(1.79, gt=0)
+    azimuth_resolution_deg: float = pydantic.Field(1.6, gt=0)
 
 
 class RadarConfig(StrictModel):
@@ -35,12 +39,23 @@ class RadarConfig(StrictModel):
 
     # Field of view (ARS 408-21: far beam +-9 deg to 250 m, near beam +-45 deg to 70 m and +-60 deg to 20 m).
     fov_zones: tuple[FovZone, ...] = (
-        FovZone(half_angle_deg=9.0, max_range_m=250.0, gain_db=0.0),
-        FovZone(half_angle_deg=45.0, max_range_m=70.0, gain_db=-6.0),
-        FovZone(half_angle_deg=60.0, max_range_m=20.0, gain_db=-12.0),
+        FovZone(half_angle_deg=9.0, max_range_m=250.0, gain_db=0.0, range_resolution_m=1.79,
+                azimuth_resolution_deg=1.6),
+        FovZone(half_angle_deg=45.0, max_range_m=70.0, gain_db=-6.0, range_resolution_m=0.39,
+                azimuth_resolution_deg=4.5),
+        FovZone(half_angle_deg=60.0, max_range_m=20.0, gain_db=-12.0, range_resolution_m=0.39,
+                azimuth_resolution_deg=12.3),
     )
     min_range_m: float = pydantic.Field(0.25, ge=0)
     beam_edge_loss_db: float = pydantic.Field(3.0, ge=0)  # extra loss at a zone's edge, quadratic in az/half_angle
+    # Side lobes: a point up to this far outside a zone's azimuth edge (within its range) is still seen, with
+    # `sidelobe_loss_db` less gain; the sensor flags such clusters invalid (0x07, outside the field of view).
+    sidelobe_margin_deg: float = pydantic.Field(3.0, ge=0)
+    sidelobe_loss_db: float = pydantic.Field(15.0, ge=0)
+    # Ground multipath: the direct ray and its reflection off the road (two-ray model) interfere; the two-way
+    # power factor |1 + rho exp(j 2 pi dL / lambda)|^4 with path difference dL = 2 h_sensor h_point / R.
+    ground_reflection_coefficient: Probability = 0.4  # |rho| of asphalt at grazing incidence
+    wavelength_m: float = pydantic.Field(0.0039, gt=0)  # 77 GHz
 
     # Radar equation and detection (Swerling I): SNR = reference_snr_db + gain + rcs - 40 log10(R / R_ref).
     reference_snr_db: float = 5.0  # SNR of a 0 dBsm point at reference_range_m on boresight
@@ -54,6 +69,9 @@ class RadarConfig(StrictModel):
     azimuth_cell_deg: float = pydantic.Field(1.6, gt=0)  # angular cell: face points get sparser with range
     max_points_per_vehicle: int = pydantic.Field(6, gt=0)
     max_points_per_scenery: int = pydantic.Field(4, gt=0)
+    max_points_per_building: int = pydantic.Field(30, gt=0)  # scenery of category 'static.building' (facades)
+    # Facades are rough (windows, frames, doors: small corner reflectors at every aspect): a weaker aspect loss.
+    building_aspect_exponent: float = pydantic.Field(0.5, ge=0)
     scatterer_rcs_spread_db: float = pydantic.Field(3.0, ge=0)  # per-point, per-sweep log-normal RCS spread
     face_aspect_exponent: float = pydantic.Field(2.5, ge=0)  # face points lose 10*k*log10|cos(incidence)| dB
     corner_gain_db: float = 3.0  # corners are dihedral reflectors: stronger than face points
@@ -73,29 +91,38 @@ class RadarConfig(StrictModel):
     rcs_resolution_dbsm: float = pydantic.Field(0.5, gt=0)
     rcs_limits_dbsm: tuple[float, float] = (-64.0, 63.5)
 
-    # False alarms (kind 2): Poisson count per sweep, static-looking, weak.
+    # Clutter (kind 2): a Poisson count per sweep of weak returns without a modelled body: CFAR false alarms and the
+    # small static scatterers of a street (kerbs, drains, railings, vegetation); static-looking.
     clutter_rate_per_sweep: float = pydantic.Field(3.0, ge=0)
     clutter_rcs_mean_dbsm: float = -4.0
     clutter_rcs_std_db: float = pydantic.Field(4.0, ge=0)
-    clutter_velocity_std_mps: float = pydantic.Field(0.5, ge=0)  # of its apparent ego-compensated radial velocity
+    clutter_velocity_std_mps: float = pydantic.Field(0.1, ge=0)  # of its apparent ego-compensated radial velocity
 
-    # Multipath ghosts (kind 3): a vehicle detection mirrored across the nearest guardrail line.
+    # Multipath ghosts (kind 3): a vehicle detection mirrored across the nearest guardrail or building facade.
     ghost_probability: Probability = 0.15
     ghost_loss_db: float = pydantic.Field(6.0, ge=0)
-    ghost_max_guardrail_distance_m: float = pydantic.Field(15.0, gt=0)  # farther guardrails make no ghost
+    ghost_max_guardrail_distance_m: float = pydantic.Field(15.0, gt=0)  # farther mirrors (rail, wall) make no ghost
 
-    # ARS 408 dynamic property and quality fields (see simradar/radar/fields.py for the value choices).
+    # ARS 408 dynamic property and quality fields (see simradar/radar/fields.py for the models).
     stationary_threshold_mps: float = pydantic.Field(0.5, gt=0)  # |compensated radial| below: stationary
     crossing_angle_deg: float = pydantic.Field(60.0, gt=0, lt=90)  # body motion this far off the line of sight
-    stationary_candidate_probability: Probability = 0.25  # a stationary point reported as 3 instead of 1
+    stationary_candidate_probability: Probability = 0.2  # a clean stationary cluster reported as 3 instead of 1
+    weak_candidate_probability: Probability = 0.5  # the same for a flagged (weak, child, unresolved) cluster
     stopped_label_probability: Probability = 0.5  # a stopped (not parked) vehicle point reported as 7
-    dyn_prop_error_rate: Probability = 0.03  # any point given a wrong class
-    real_invalid_rate: Probability = 0.02  # real returns flagged invalid_state != 0
-    real_ambiguous_rate: Probability = 0.02  # real returns with ambig_state != 3
-    clutter_invalid_probability: Probability = 0.7
-    clutter_ambiguous_probability: Probability = 0.5
-    ghost_invalid_probability: Probability = 0.6
-    ghost_ambiguous_probability: Probability = 0.4
+    dyn_prop_error_rate: Probability = 0.01  # any point given a wrong class
+    low_rcs_threshold_dbsm: float = 0.0  # below: 0x04 valid cluster with low RCS
+    child_margin_db: float = pydantic.Field(10.0, ge=0)  # an unresolved neighbour this much stronger: 0x09 child
+    ghost_invalid_probability: Probability = 0.1  # a multipath ghost recognised as such (0x06 mirror)
+    ambiguity_snr_db: float = 9.0  # P(Doppler ambiguity unresolved, ambig_state 1) = exp(-SNR / this), linear
+    # Reported standard deviations (the *_rms codes, fields.py): (scale x cell) / sqrt(SNR), the Cramer-Rao form,
+    # over floors; cell: the zone's range / azimuth resolution (unitless scales), velocity: the scale in m/s.
+    position_rms_floor_m: float = pydantic.Field(0.65, gt=0)  # of x and y
+    range_rms_snr_scale: float = pydantic.Field(2.0, ge=0)
+    azimuth_rms_floor_deg: float = pydantic.Field(0.8, gt=0)
+    azimuth_rms_snr_scale: float = pydantic.Field(1.0, ge=0)
+    velocity_rms_floor_mps: float = pydantic.Field(0.3, gt=0)
+    velocity_rms_snr_scale_mps: float = pydantic.Field(0.5, ge=0)
+    lateral_velocity_rms_code: int = pydantic.Field(3, ge=0, le=31)  # VrelLat is not measured: a constant code
 
     @pydantic.field_validator("fov_zones")
     @classmethod

@@ -1,7 +1,13 @@
-"""Field of view, radar equation and Swerling I detection of the ARS 408 (radar frame, BEV).
+"""Field of view, radar equation, ground multipath and Swerling I detection of the ARS 408 (radar frame, BEV).
 
-SNR_dB = reference_snr_db + zone gain - edge loss + RCS_dBsm - 40 log10(R / reference_range_m); a point is seen
-with Pd = Pfa^(1 / (1 + SNR)) (Swerling I, one look); at most `max_detections` survive, the strongest first.
+SNR_dB = reference_snr_db + zone gain - edge loss + RCS_dBsm - 40 log10(R / reference_range_m) + two-ray ground
+factor; a point is seen with Pd = Pfa^(1 / (1 + SNR)) (Swerling I, one look).
+
+The cluster cap (`strongest`): the ARS 408 sends at most `max_detections` clusters per cycle (125 in nuScenes
+files). Which ones it keeps is its detection priority, the signal strength: the list is filled from the strongest
+peak down, so the weakest clusters are the ones lost. The real sweeps support this rather than a nearest-first rule:
+the shared real RADAR_FRONT sweep at the cap still holds clusters out to 220 m, and the clusters of capped sweeps
+are mostly strong (median RCS 6 dBsm); a nearest-first cap would empty the far range of every crowded city sweep.
 """
 from __future__ import annotations
 
@@ -26,6 +32,45 @@ def beam_gain_db(range_m: np.ndarray, azimuth_rad: np.ndarray, radar: RadarConfi
         gain = np.where(inside, np.maximum(gain, g), gain)
     gain[range_m < radar.min_range_m] = -np.inf
     return gain
+
+
+def beam(range_m: np.ndarray, azimuth_rad: np.ndarray, radar: RadarConfig) -> tuple[np.ndarray, np.ndarray,
+                                                                                    np.ndarray]:
+    """Main-lobe or side-lobe gain of each point: (N,) gain in dB (-inf where neither), (N,) bool side lobe only,
+    (N,) index of the zone that gives the gain (-1 for none)."""
+    main = beam_gain_db(range_m, azimuth_rad, radar)
+    zone_of = np.full(len(range_m), -1)
+    best = np.full(len(range_m), -np.inf)
+    side = np.full(len(range_m), -np.inf)
+    side_zone = np.full(len(range_m), -1)
+    az_deg = np.degrees(np.abs(azimuth_rad))
+    for k, zone in enumerate(radar.fov_zones):
+        in_range = range_m <= zone.max_range_m
+        g = zone.gain_db - radar.beam_edge_loss_db * np.minimum(az_deg / zone.half_angle_deg, 1.0) ** 2
+        inside = in_range & (az_deg <= zone.half_angle_deg)
+        better = inside & (g > best)
+        best, zone_of = np.where(better, g, best), np.where(better, k, zone_of)
+        lobe = in_range & (az_deg > zone.half_angle_deg) & (az_deg <= zone.half_angle_deg + radar.sidelobe_margin_deg)
+        g_side = g - radar.sidelobe_loss_db
+        better = lobe & (g_side > side)
+        side, side_zone = np.where(better, g_side, side), np.where(better, k, side_zone)
+    sidelobe = ~np.isfinite(main) & np.isfinite(side) & (range_m >= radar.min_range_m)
+    gain = np.where(sidelobe, side, main)
+    return gain, sidelobe, np.where(sidelobe, side_zone, np.where(np.isfinite(main), zone_of, -1))
+
+
+def ground_multipath_db(range_m: np.ndarray, sensor_height_m: float, point_height_m: np.ndarray,
+                        radar: RadarConfig) -> np.ndarray:
+    """(N,) two-way two-ray factor 40 log10 |1 - rho exp(j 2 pi dL / lambda)| in dB, dL = 2 h_s h_p / R (the road
+    reflection's extra path, flat-earth small-angle form; the minus: phase reversal at grazing incidence); between
+    40 log10(1 - rho) and 40 log10(1 + rho)."""
+    rho = radar.ground_reflection_coefficient
+    if rho == 0.0:
+        return np.zeros(len(range_m))
+    path = 2.0 * sensor_height_m * np.maximum(np.asarray(point_height_m, float), 0.0) / np.maximum(range_m, 1e-3)
+    phase = 2.0 * np.pi * path / radar.wavelength_m
+    amplitude = np.abs(1.0 - rho * np.exp(1j * phase))
+    return 40.0 * np.log10(amplitude)
 
 
 def snr_db(rcs_dbsm: np.ndarray, range_m: np.ndarray, gain_db: np.ndarray, radar: RadarConfig) -> np.ndarray:

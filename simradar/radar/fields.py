@@ -1,19 +1,31 @@
-"""The 18 nuScenes radar pcd fields (ARS 408 cluster list) from measured detections.
+"""The 18 nuScenes radar pcd fields (ARS 408 cluster list) from measured detections and their SNR.
 
-Value choices, made so that the devkit's default filters (invalid_state == 0, dyn_prop 0..6, ambig_state == 3)
-drop mostly artefacts and some stopped cars, as on real data:
-- dyn_prop from the measured ego-compensated radial velocity v_c: |v_c| < threshold -> 1 stationary (or 3
-  stationary candidate); else 0 moving (v_c > 0, receding) or 2 oncoming (v_c < 0). A point whose body moves
-  across the line of sight (beyond `crossing_angle_deg`) is 6 crossing moving, or 5 crossing stationary when its
-  v_c is small. Points of stopped (not parked) vehicles are 7 with `stopped_label_probability`. A fraction
-  `dyn_prop_error_rate` of all points gets another class at random (wrong labels on parked cars happen).
-- invalid_state 0 for real returns except `real_invalid_rate` of them (0x04 valid low RCS if RCS < 0 dBsm, else
-  0x10 valid high multi-target probability); clutter 0x01 invalid low RCS (RCS < 0) or 0x0c valid high artefact
-  probability with `clutter_invalid_probability`; ghosts 0x06 invalid high mirror probability with
-  `ghost_invalid_probability`.
-- ambig_state 3 (unambiguous) except `real_ambiguous_rate` of real returns and the clutter / ghost shares: 1.
-- pdh0 (false alarm probability class) 1 (< 25%) for real returns, 2..5 for clutter, 3..6 for ghosts.
-- x_rms, y_rms, vx_rms, vy_rms: ARS 408 standard-deviation codes (0: 0.005 .. 30: 10, geometric) of the noise model.
+Every quality field is a consequence of what the sensor can know about a cluster: its SNR, its RCS, its place in
+the beam (main or side lobe), and the clusters it cannot resolve from (closer than one resolution cell of its scan
+in both range and azimuth: `FovZone.range_resolution_m`, `azimuth_resolution_deg`). Truth kinds only enter where
+the sensor itself can tell (a recognised multipath mirror, with `ghost_invalid_probability`).
+- invalid_state, first match: side-lobe cluster 0x07 (outside the field of view); recognised mirror 0x06; an
+  unresolved neighbour stronger by more than `child_margin_db` 0x09 (high child probability); an unresolved stronger
+  neighbour 0x0b (no local maximum); RCS below `low_rcs_threshold_dbsm` 0x04 (valid, low RCS); unresolved neighbours
+  all weaker 0x10 (high multi-target probability); else 0x00 valid. So crowded scenes (facades, rows of parked cars,
+  guardrails) give many flagged clusters and the devkit's default filter (invalid_state 0) keeps isolated, strong ones.
+- pdh0 (false-alarm probability class) follows the state: 1 (< 25 %) for valid clean clusters (0x00, 0x10), 3 (75 %)
+  for weak or secondary ones (0x04, 0x09, 0x0b), 6 (99.9 %) for invalid ones (0x06, 0x07).
+- ambig_state: 0 (invalid) for invalid clusters; else 1 (ambiguous: the staggered-ramp Doppler resolution failed)
+  with probability exp(-SNR / ambiguity_snr), SNR linear and at least the detector's threshold; else 3.
+- dyn_prop from the measured ego-compensated radial velocity v_c: |v_c| < threshold -> 1 stationary or 3 stationary
+  candidate (probability `stationary_candidate_probability` for clean clusters, `weak_candidate_probability` for
+  flagged ones: the classification needs a confirmed peak); else 0 moving (v_c > 0, receding) or 2 oncoming. Body
+  motion across the line of sight (beyond `crossing_angle_deg`): 6 crossing moving, 5 crossing stationary. Stopped
+  (not parked) vehicle points 7 with `stopped_label_probability`; side-lobe clusters 4 unknown; a share
+  `dyn_prop_error_rate` of all points another class of 0..3 at random.
+- x_rms, y_rms, vx_rms: ARS 408 standard-deviation codes (0: 0.005 .. 30: 10, geometric) of the sensor's own
+  estimate: range sigma (scale x range cell) / sqrt(SNR), azimuth sigma sqrt(floor^2 + (scale x azimuth cell)^2 /
+  SNR), radial velocity sigma sqrt(floor^2 + scale^2 / SNR) (the Cramer-Rao form: a peak is located to a fraction of
+  its cell that shrinks as 1/sqrt(SNR)), with the SNR at least the detector's threshold (a reported cluster passed
+  it), projected on x and y over a position floor `position_rms_floor_m` (no real code is below 19, 0.6 m); vx gets
+  the azimuth error times the radial velocity; vy_rms a constant code (lateral velocity is not measured); invalid
+  side-lobe clusters carry code 0 everywhere, as in real files.
 - (vx, vy): measured relative radial velocity along the line of sight, radial * (x, y) / r, quantised per component
   to velocity_resolution_mps; (vx_comp, vy_comp): the same after adding back the sensor's own radial velocity.
 """
@@ -23,7 +35,7 @@ import numpy as np
 
 from simradar.radar.artefacts import Measurement, quantise
 from simradar.radar.config import RadarConfig
-from simradar.world import KIND_CLUTTER, KIND_GHOST
+from simradar.world import KIND_GHOST
 
 PCD_FIELDS = (
     ("x", "f4"), ("y", "f4"), ("z", "f4"), ("dyn_prop", "i1"), ("id", "i2"), ("rcs", "f4"),
@@ -34,7 +46,10 @@ PCD_FIELDS = (
 RADAR_DTYPE = np.dtype([(name, "<" + t) for name, t in PCD_FIELDS])
 
 DYN_MOVING, DYN_STATIONARY, DYN_ONCOMING, DYN_CANDIDATE = 0, 1, 2, 3
-DYN_CROSSING_STATIONARY, DYN_CROSSING_MOVING, DYN_STOPPED = 5, 6, 7
+DYN_UNKNOWN, DYN_CROSSING_STATIONARY, DYN_CROSSING_MOVING, DYN_STOPPED = 4, 5, 6, 7
+VALID, LOW_RCS, MIRROR, OUTSIDE_FOV, CHILD, NO_LOCAL_MAX, MULTI_TARGET = 0x00, 0x04, 0x06, 0x07, 0x09, 0x0B, 0x10
+INVALID_STATES = (MIRROR, OUTSIDE_FOV)
+_PDH0 = {VALID: 1, MULTI_TARGET: 1, LOW_RCS: 3, CHILD: 3, NO_LOCAL_MAX: 3, MIRROR: 6, OUTSIDE_FOV: 6}
 _RMS_MIN, _RMS_MAX, _RMS_CODES = 0.005, 10.0, 30
 
 
@@ -52,14 +67,17 @@ def dyn_prop(
     stopped: np.ndarray,
     radar: RadarConfig,
     rng: np.random.Generator,
+    invalid_state: np.ndarray | None = None,
 ) -> np.ndarray:
     """(N,) int8 dynamic property (see the module docstring) of detections with (N, 2) unit lines of sight."""
     n = len(radial_velocity_comp_mps)
+    state = np.zeros(n, dtype=int) if invalid_state is None else np.asarray(invalid_state)
     v_c = np.asarray(radial_velocity_comp_mps, dtype=float)
     still = np.abs(v_c) < radar.stationary_threshold_mps
     out = np.where(v_c > 0, DYN_MOVING, DYN_ONCOMING)
-    out = np.where(still, np.where(rng.random(n) < radar.stationary_candidate_probability, DYN_CANDIDATE,
-                                   DYN_STATIONARY), out)
+    clean = np.isin(state, (VALID, MULTI_TARGET))
+    p_candidate = np.where(clean, radar.stationary_candidate_probability, radar.weak_candidate_probability)
+    out = np.where(still, np.where(rng.random(n) < p_candidate, DYN_CANDIDATE, DYN_STATIONARY), out)
     vel = np.asarray(point_velocity_radar_mps, dtype=float)[:, :2]
     speed = np.linalg.norm(vel, axis=1)
     cos_los = np.abs(np.einsum("nd,nd->n", vel, line_of_sight_radar)) / np.maximum(speed, 1e-9)
@@ -67,25 +85,69 @@ def dyn_prop(
     out = np.where(crossing, np.where(still, DYN_CROSSING_STATIONARY, DYN_CROSSING_MOVING), out)
     out = np.where(np.asarray(stopped) & (rng.random(n) < radar.stopped_label_probability), DYN_STOPPED, out)
     wrong = rng.random(n) < radar.dyn_prop_error_rate
-    shift = rng.integers(1, 7, n)  # another class of 0..6
-    out = np.where(wrong, (np.minimum(out, 6) + shift) % 7, out)
+    shift = rng.integers(1, 4, n)  # another class of 0..3
+    out = np.where(wrong & (out <= DYN_CANDIDATE), (out + shift) % 4, out)
+    out = np.where(state == OUTSIDE_FOV, DYN_UNKNOWN, out)
     return out.astype(np.int8)
+
+
+def unresolved_neighbours(range_m: np.ndarray, azimuth_rad: np.ndarray, range_cell_m: np.ndarray,
+                          azimuth_cell_rad: np.ndarray) -> np.ndarray:
+    """(N, N) bool: j lies within one resolution cell of i (|dr| < i's range cell and |daz| < i's azimuth cell),
+    j != i. O(N^2) memory: N is at most a few hundred candidate clusters."""
+    dr = np.abs(range_m[:, None] - range_m[None, :])
+    daz = np.abs(azimuth_rad[:, None] - azimuth_rad[None, :])
+    close = (dr < range_cell_m[:, None]) & (daz < azimuth_cell_rad[:, None])
+    np.fill_diagonal(close, False)
+    return close
+
+
+def invalid_states(snr_db: np.ndarray, rcs_dbsm: np.ndarray, neighbours: np.ndarray, sidelobe: np.ndarray,
+                   recognised_mirror: np.ndarray, radar: RadarConfig) -> np.ndarray:
+    """(N,) int8 invalid_state by the first matching rule of the module docstring."""
+    stronger = np.where(neighbours, snr_db[None, :] - snr_db[:, None], -np.inf).max(axis=1, initial=-np.inf)
+    state = np.full(len(snr_db), VALID, dtype=np.int8)
+    rules = [  # lowest priority first: later rules overwrite
+        (neighbours.any(axis=1), MULTI_TARGET),
+        (rcs_dbsm < radar.low_rcs_threshold_dbsm, LOW_RCS),
+        (stronger > 0.0, NO_LOCAL_MAX),
+        (stronger > radar.child_margin_db, CHILD),
+        (recognised_mirror, MIRROR),
+        (sidelobe, OUTSIDE_FOV),
+    ]
+    for mask, code in rules:
+        state[mask] = code
+    return state
+
+
+def cfar_threshold_snr(radar: RadarConfig) -> float:
+    """Linear SNR at which the Swerling I detector reports half of the targets: 1 + SNR = ln(Pfa) / ln(0.5)."""
+    return float(np.log(radar.false_alarm_probability) / np.log(0.5) - 1.0)
+
+
+def _sigma(floor: float, scale_times_cell: np.ndarray, snr_linear: np.ndarray) -> np.ndarray:
+    return np.sqrt(floor**2 + scale_times_cell**2 / np.maximum(snr_linear, 1e-6))
 
 
 def build_fields(
     measured: Measurement,
     kind: np.ndarray,
+    snr_db: np.ndarray,
+    sidelobe: np.ndarray,
+    zone: np.ndarray,
     sensor_velocity_radar_mps: np.ndarray,
     point_velocity_radar_mps: np.ndarray,
     stopped: np.ndarray,
     radar: RadarConfig,
     rng: np.random.Generator,
 ) -> np.ndarray:
-    """(N,) structured array with RADAR_DTYPE for N measured detections; `kind` (N,) truth kinds set the flags."""
+    """(N,) structured array with RADAR_DTYPE for N measured detections with (N,) mean SNR in dB, (N,) side-lobe
+    flag and (N,) index of the FOV zone (scan) that saw them; `kind` only says which are multipath ghosts."""
     n = len(kind)
     out = np.zeros(n, dtype=RADAR_DTYPE)
     x, y = measured.x_m, measured.y_m
     r = np.hypot(x, y)
+    az = np.arctan2(y, x)
     los = np.column_stack([x, y]) / np.maximum(r, 1e-9)[:, None]
     los[r == 0] = (1.0, 0.0)
     v_rel = measured.radial_velocity_mps
@@ -96,34 +158,35 @@ def build_fields(
     out["vx"] = quantise(v_rel * los[:, 0], radar.velocity_resolution_mps)
     out["vy"] = quantise(v_rel * los[:, 1], radar.velocity_resolution_mps)
     out["vx_comp"], out["vy_comp"] = v_comp * los[:, 0], v_comp * los[:, 1]
-    out["dyn_prop"] = dyn_prop(v_comp, los, point_velocity_radar_mps, stopped, radar, rng)
     out["is_quality_valid"] = 1
 
-    is_clutter, is_ghost = kind == KIND_CLUTTER, kind == KIND_GHOST
-    real = ~(is_clutter | is_ghost)
-    low_rcs = measured.rcs_dbsm < 0.0
-    u = rng.random((2, n))
-    flag_real = real & (u[0] < radar.real_invalid_rate)
-    flag_clutter = is_clutter & (u[0] < radar.clutter_invalid_probability)
-    invalid = np.zeros(n, dtype=np.int8)
-    invalid[flag_real] = np.where(low_rcs, 0x04, 0x10)[flag_real]
-    invalid[flag_clutter] = np.where(low_rcs, 0x01, 0x0C)[flag_clutter]
-    invalid[is_ghost & (u[0] < radar.ghost_invalid_probability)] = 0x06
-    out["invalid_state"] = invalid
-    ambiguous = (real & (u[1] < radar.real_ambiguous_rate)) | (is_ghost & (u[1] < radar.ghost_ambiguous_probability))
-    ambiguous |= is_clutter & (u[1] < radar.clutter_ambiguous_probability)
-    out["ambig_state"] = np.where(ambiguous, 1, 3)
-    pdh0 = np.ones(n, dtype=np.int8)
-    pdh0[is_clutter] = rng.integers(2, 6, int(is_clutter.sum()))
-    pdh0[is_ghost] = rng.integers(3, 7, int(is_ghost.sum()))
-    out["pdh0"] = pdh0
+    zones = radar.fov_zones
+    zone = np.clip(np.asarray(zone, int), 0, len(zones) - 1)
+    range_cell = np.array([z.range_resolution_m for z in zones])[zone]
+    azimuth_cell = np.radians([z.azimuth_resolution_deg for z in zones])[zone]
+    snr = np.asarray(snr_db, dtype=float)
+    mirror = (kind == KIND_GHOST) & (rng.random(n) < radar.ghost_invalid_probability)
+    state = invalid_states(snr, measured.rcs_dbsm, unresolved_neighbours(r, az, range_cell, azimuth_cell),
+                           np.asarray(sidelobe, bool), mirror, radar)
+    out["invalid_state"] = state
+    out["pdh0"] = np.vectorize(_PDH0.get, otypes=[np.int8])(state) if n else np.zeros(0, np.int8)
+    invalid = np.isin(state, INVALID_STATES)
+    measured_snr = np.maximum(10.0 ** (snr / 10.0), cfar_threshold_snr(radar))  # a reported cluster passed it
+    ambiguous = rng.random(n) < np.exp(-measured_snr / 10.0 ** (radar.ambiguity_snr_db / 10.0))
+    out["ambig_state"] = np.where(invalid, 0, np.where(ambiguous, 1, 3))
+    out["dyn_prop"] = dyn_prop(v_comp, los, point_velocity_radar_mps, stopped, radar, rng, state)
 
-    c, s = los[:, 0], los[:, 1]
-    sr, sa = radar.range_noise_m, np.radians(radar.azimuth_noise_deg)
-    q2 = radar.position_resolution_m**2 / 12.0
-    out["x_rms"] = rms_code(np.sqrt((c * sr) ** 2 + (r * s * sa) ** 2 + q2))
-    out["y_rms"] = rms_code(np.sqrt((s * sr) ** 2 + (r * c * sa) ** 2 + q2))
-    qv2 = radar.velocity_resolution_mps**2 / 12.0
-    out["vx_rms"] = rms_code(np.sqrt((c * radar.velocity_noise_mps) ** 2 + qv2))
-    out["vy_rms"] = rms_code(np.sqrt((s * radar.velocity_noise_mps) ** 2 + qv2))
+    c, s = np.abs(los[:, 0]), np.abs(los[:, 1])
+    sr = _sigma(0.0, radar.range_rms_snr_scale * range_cell, measured_snr)
+    sa = _sigma(np.radians(radar.azimuth_rms_floor_deg), radar.azimuth_rms_snr_scale * azimuth_cell, measured_snr)
+    sv = _sigma(radar.velocity_rms_floor_mps, radar.velocity_rms_snr_scale_mps * np.ones(n), measured_snr)
+    floor = radar.position_rms_floor_m
+    codes = {
+        "x_rms": rms_code(np.sqrt(floor**2 + (c * sr) ** 2 + (r * s * sa) ** 2)),
+        "y_rms": rms_code(np.sqrt(floor**2 + (s * sr) ** 2 + (r * c * sa) ** 2)),
+        "vx_rms": rms_code(np.hypot(c * sv, np.abs(v_rel) * s * sa)),
+        "vy_rms": np.full(n, radar.lateral_velocity_rms_code, dtype=np.int8),
+    }
+    for name, code in codes.items():
+        out[name] = np.where(state == OUTSIDE_FOV, 0, code)
     return out

@@ -1,11 +1,13 @@
 """The analytic ARS 408-21 style radar: one `WorldSnapshot` in, one `RadarSweep` (pcd fields + exact truth) out.
 
 Steps (global frame unless named): 1. sensor pose and velocity from the ego and the mount; 2. scatterers on
-vehicles and scenery (scenery boxes that cannot reach a FOV zone are culled first); 3. FOV zones in the radar
-frame; 4. BEV line of sight: hidden vehicle points may return under the blocker (kind 4), hidden scenery is
-dropped; 5. exact Doppler; 6. radar equation + Swerling I; 7. multipath ghosts of vehicle detections, false
-alarms; 8. the strongest `max_detections`; 9. noise, quantisation and ARS 408 fields, detections sorted by
-measured range, ids 0..N-1.
+vehicles and scenery (building facades get their own point budget; scenery boxes that cannot reach a FOV zone or
+its side lobes are culled first); 3. FOV zones and side lobes in the radar frame; 4. BEV line of sight: hidden
+vehicle points may return under the blocker (kind 4), hidden scenery is dropped; 5. exact Doppler; 6. radar
+equation with the two-ray ground multipath factor + Swerling I; 7. multipath ghosts of vehicle detections mirrored
+across guardrails and building facades (`RoadGeometry.wall_lines_global_m`), false alarms; 8. the cluster cap: the
+strongest `max_detections` (see `detection.strongest`); 9. noise, quantisation and ARS 408 fields (quality states
+from SNR, RCS, side lobe and unresolved neighbours, `fields.py`), detections sorted by measured range, ids 0..N-1.
 """
 from __future__ import annotations
 
@@ -19,6 +21,7 @@ from simradar.radar.config import RadarConfig
 from simradar.world import KIND_CLUTTER, KIND_GHOST, KIND_SCENERY, KIND_UNDERBODY, KIND_VEHICLE, Boxes, WorldSnapshot
 
 MOVING_SPEED_MPS = 0.2  # a body faster than this in the world is `moving`
+BUILDING_CATEGORY = "static.building"  # scenery whose facades get `max_points_per_building` points
 
 radial_velocity_mps = doppler.radial_velocity_mps
 
@@ -78,7 +81,8 @@ def _within_zones(boxes: Boxes, global_to_radar: RigidTransform, radar: RadarCon
     spread = np.arcsin(np.clip(radius_m / np.maximum(range_m, 1e-9), 0.0, 1.0))  # half-angle the circle subtends
     touches = range_m <= radius_m  # the sensor is inside the circle
     for zone in radar.fov_zones:
-        touches |= (range_m - radius_m <= zone.max_range_m) & (azimuth - spread <= np.radians(zone.half_angle_deg))
+        edge = np.radians(zone.half_angle_deg + radar.sidelobe_margin_deg)
+        touches |= (range_m - radius_m <= zone.max_range_m) & (azimuth - spread <= edge)
     return touches
 
 
@@ -92,14 +96,17 @@ def _surface_points(
     cell = np.radians(radar.azimuth_cell_deg)
     common = dict(
         sensor_position_global_m=sensor_global, azimuth_cell_rad=cell, rcs_spread_db=radar.scatterer_rcs_spread_db,
-        face_aspect_exponent=radar.face_aspect_exponent, corner_gain_db=radar.corner_gain_db,
-        height_fraction=radar.scatterer_height_fraction, rng=rng,
+        corner_gain_db=radar.corner_gain_db, height_fraction=radar.scatterer_height_fraction, rng=rng,
     )
     veh = scatterers.box_scatterers(snapshot.vehicles, point_spacing_m=radar.vehicle_point_spacing_m,
-                                    max_points_per_box=radar.max_points_per_vehicle, **common)
+                                    max_points_per_box=radar.max_points_per_vehicle,
+                                    face_aspect_exponent=radar.face_aspect_exponent, **common)
     reach = np.flatnonzero(_within_zones(snapshot.scenery, global_to_radar, radar))
-    sce = scatterers.box_scatterers(snapshot.scenery.take(reach), point_spacing_m=radar.scenery_point_spacing_m,
-                                    max_points_per_box=radar.max_points_per_scenery, **common)
+    building = np.array([snapshot.scenery.category[i] == BUILDING_CATEGORY for i in reach], dtype=bool)
+    sce = scatterers.box_scatterers(
+        snapshot.scenery.take(reach), point_spacing_m=radar.scenery_point_spacing_m,
+        max_points_per_box=np.where(building, radar.max_points_per_building, radar.max_points_per_scenery),
+        face_aspect_exponent=np.where(building, radar.building_aspect_exponent, radar.face_aspect_exponent), **common)
     body = np.r_[veh.box_index, reach[sce.box_index] + n_veh].astype(int)
     pos = np.concatenate([veh.position_global_m, sce.position_global_m])
     kind = np.r_[np.full(len(veh), KIND_VEHICLE), np.full(len(sce), KIND_SCENERY)].astype(np.uint8)
@@ -110,11 +117,13 @@ def _surface_points(
 
 
 def _ghosts(pts: _Points, snapshot: WorldSnapshot, radar: RadarConfig, s_pos: np.ndarray, snr_of, rng):
-    """Detected multipath images of a share of the vehicle detections `pts`, mirrored across the nearest guardrail."""
+    """Detected multipath images of a share of the vehicle detections `pts`, mirrored across the nearest mirror line:
+    a guardrail or a building facade (`wall_lines_global_m`, where the road geometry has them)."""
     src = np.flatnonzero((pts.kind == KIND_VEHICLE) & (rng.random(len(pts.kind)) < radar.ghost_probability))
+    mirrors = tuple(snapshot.road.guardrail_lines_global_m) + tuple(getattr(snapshot.road, "wall_lines_global_m", ()))
     g_pos, (g_vel, g_body_vel), ok = artefacts.mirror_across_guardrails(
         pts.position_global_m[src], (pts.point_velocity_global_mps[src], pts.body_velocity_global_mps[src]),
-        snapshot.road.guardrail_lines_global_m, s_pos, radar.ghost_max_guardrail_distance_m)
+        mirrors, s_pos, radar.ghost_max_guardrail_distance_m)
     src, g_pos, g_vel, g_body_vel = src[ok], g_pos[ok], g_vel[ok], g_body_vel[ok]
     ghosts = _Points(g_pos, g_vel, g_body_vel, -pts.body_yaw_rate_radps[src], pts.rcs_dbsm[src] - radar.ghost_loss_db,
                      np.full(len(src), KIND_GHOST, np.uint8), pts.body[src])
@@ -148,7 +157,7 @@ def simulate_sweep(snapshot: WorldSnapshot, radar: RadarConfig, rng: np.random.G
     # 2-3. scatterers inside the field of view.
     pts = _surface_points(snapshot, radar, s_pos, global_to_radar, rng)
     r, az = detection.range_azimuth(global_to_radar.apply(pts.position_global_m))
-    pts = pts.take(np.isfinite(detection.beam_gain_db(r, az, radar)))
+    pts = pts.take(np.isfinite(detection.beam(r, az, radar)[0]))
 
     # 4. line of sight; under-body returns of hidden vehicle points.
     own = np.where(pts.kind == KIND_VEHICLE, pts.body, -1)
@@ -159,10 +168,11 @@ def simulate_sweep(snapshot: WorldSnapshot, radar: RadarConfig, rng: np.random.G
     pts = _Points(pts.position_global_m, pts.point_velocity_global_mps, pts.body_velocity_global_mps,
                   pts.body_yaw_rate_radps, rcs, kind, pts.body).take(~hidden | underbody)
 
-    # 5-6. radar equation and detection of surface points.
+    # 5-6. radar equation (main or side lobe, two-ray ground factor) and detection of surface points.
     def snr_of(points: _Points) -> np.ndarray:
         rr, aa = detection.range_azimuth(global_to_radar.apply(points.position_global_m))
-        return detection.snr_db(points.rcs_dbsm, rr, detection.beam_gain_db(rr, aa, radar), radar)
+        ground = detection.ground_multipath_db(rr, float(s_pos[2]), points.position_global_m[:, 2], radar)
+        return detection.snr_db(points.rcs_dbsm, rr, detection.beam(rr, aa, radar)[0] + ground, radar)
 
     snr = snr_of(pts)
     seen = detection.detect(snr, radar, rng)
@@ -196,7 +206,9 @@ def simulate_sweep(snapshot: WorldSnapshot, radar: RadarConfig, rng: np.random.G
     stopped = is_vehicle_body & real_body & (body_speed <= MOVING_SPEED_MPS)
     stopped &= np.array([i not in snapshot.parked_ids for i in ids], dtype=bool)
     rot = global_to_radar.rotation
-    pcd = fields.build_fields(meas, allp.kind, rot @ s_vel, allp.point_velocity_global_mps @ rot.T, stopped, radar, rng)
+    _, sidelobe, zone = detection.beam(*detection.range_azimuth(pos_radar), radar)
+    pcd = fields.build_fields(meas, allp.kind, all_snr, sidelobe & (allp.kind != KIND_CLUTTER), zone, rot @ s_vel,
+                              allp.point_velocity_global_mps @ rot.T, stopped, radar, rng)
     instance = np.where(is_vehicle_body & real_body, ids, "").astype(str)
     body_id = np.where(real_body, ids, "").astype(str)
     return RadarSweep(

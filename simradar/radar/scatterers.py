@@ -59,14 +59,16 @@ def box_scatterers(
     sensor_position_global_m: np.ndarray,
     point_spacing_m: float,
     azimuth_cell_rad: float,
-    max_points_per_box: int,
+    max_points_per_box: int | np.ndarray,
     rcs_spread_db: float,
-    face_aspect_exponent: float,
+    face_aspect_exponent: float | np.ndarray,
     corner_gain_db: float,
     height_fraction: tuple[float, float],
     rng: np.random.Generator,
 ) -> Scatterers:
-    """Scatterers of every box seen from a sensor at (3,) `sensor_position_global_m`; see the module docstring."""
+    """Scatterers of every box seen from a sensor at (3,) `sensor_position_global_m`; see the module docstring.
+
+    `max_points_per_box` and `face_aspect_exponent` are one value for all boxes or (B,) arrays, one per box."""
     n_boxes = len(boxes)
     if n_boxes == 0:
         return Scatterers(np.zeros((0, 3)), np.zeros(0, int), np.zeros(0, bool), np.zeros(0))
@@ -114,6 +116,7 @@ def box_scatterers(
     z = centre_z - 0.5 * height + rng.uniform(height_fraction[0], height_fraction[1], len(xy)) * height
     n_points = np.bincount(box_index, minlength=n_boxes)[box_index]
     cos_inc = np.abs(np.einsum("md,md->m", edge_normal, sensor_xy - xy)) / np.maximum(dist, 1e-9)
-    aspect_db = np.where(is_corner, corner_gain_db, 10.0 * face_aspect_exponent * np.log10(np.maximum(cos_inc, 1e-3)))
+    exponent = np.broadcast_to(np.asarray(face_aspect_exponent, dtype=float), (n_boxes,))[box_index]
+    aspect_db = np.where(is_corner, corner_gain_db, 10.0 * exponent * np.log10(np.maximum(cos_inc, 1e-3)))
     rcs = boxes.rcs_dbsm[box_index] - 10.0 * np.log10(n_points) + aspect_db + rng.normal(0.0, rcs_spread_db, len(xy))
     return Scatterers(np.column_stack([xy, z]), box_index, is_corner, rcs)

@@ -1,5 +1,9 @@
-"""Radar line of sight in the BEV: a point is hidden when the ray from the sensor crosses another vehicle's footprint.
+"""Radar line of sight: a point is hidden when the ray from the sensor crosses another vehicle's footprint below the
+vehicle's roof.
 
+The ray is straight in 3D: where it crosses a blocker's footprint (entry and exit along the BEV segment) its height
+is interpolated between the sensor and the point; the point is hidden if the ray is below the blocker's top at
+either crossing. So a building facade point 4 m up is seen over a parked car, a car behind a car is not.
 Vehicles are the only blockers (guardrails, posts and signs are too low or thin to shadow a 77 GHz beam here).
 A point's own body never blocks it: its points sit on the faces that face the sensor.
 """
@@ -54,6 +58,14 @@ def hidden_by_vehicles(
         t = _cross2(c, e) / denom  # along the ray
         w = _cross2(c, dd) / denom  # along the edge
     crosses = (np.abs(denom) > 1e-12) & (t >= 0) & (t <= 1) & (w >= 0) & (w <= 1)
+    t_in = np.where(crosses, t, np.inf).min(axis=1)
+    t_out = np.where(crosses, t, -np.inf).max(axis=1)
+    z_s = float(np.asarray(sensor_position_global_m, dtype=float)[2])
+    z_p = np.asarray(points_global_m, dtype=float)[pm, 2]
+    top = vehicles.center_global_m[pv, 2] + 0.5 * vehicles.size_wlh_m[pv, 2]
+    any_cross = crosses.any(axis=1)
+    ray_low = np.minimum(z_s + np.where(any_cross, t_in, 0.0) * (z_p - z_s),
+                         z_s + np.where(any_cross, t_out, 0.0) * (z_p - z_s))
     hidden = np.zeros(m, dtype=bool)
-    hidden[pm[crosses.any(axis=1)]] = True
+    hidden[pm[any_cross & (ray_low < top)]] = True
     return hidden

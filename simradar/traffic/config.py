@@ -116,10 +116,102 @@ class SceneryConfig(StrictModel):
         return self
 
 
+class SignalConfig(StrictModel):
+    """Fixed-time traffic signals at every urban intersection: main street green, all-red, cross green, all-red.
+
+    Each intersection's cycle starts at its own random offset. On red a vehicle stops at the stop line unless it
+    would need more than `commit_decel_mps2` to do so (it is then past the point of no return and drives on).
+    """
+
+    cycle_s: float = pydantic.Field(40.0, gt=0)
+    main_green_s: float = pydantic.Field(18.0, gt=0)
+    clearance_s: float = pydantic.Field(2.0, ge=0)  # all-red after each green
+    commit_decel_mps2: float = pydantic.Field(3.5, gt=0)
+    stop_line_setback_m: float = pydantic.Field(1.0, ge=0)  # from the crosswalk's near edge to the stop line
+    # Scene time at which the ego's first signal ahead turns red, drawn in this range (None: a random offset like
+    # every other signal). A range that ends a few seconds before the ego arrives makes the ego stop and restart.
+    first_red_at_s: Range | None = None
+
+    @pydantic.model_validator(mode="after")
+    def _phases(self) -> "SignalConfig":
+        if self.first_red_at_s is not None:
+            _check_range(self.first_red_at_s, "first_red_at_s")
+        cross = self.cycle_s - self.main_green_s - 2 * self.clearance_s
+        if cross <= 0:
+            raise ValueError(f"cycle_s {self.cycle_s} leaves no cross-street green after main_green_s "
+                             f"{self.main_green_s} and 2 x clearance_s {self.clearance_s}")
+        return self
+
+
+class CitySceneryConfig(StrictModel):
+    """Static city objects along the main street: building fronts, street lights, signs, signal poles, barriers."""
+
+    sidewalk_width_m: float = pydantic.Field(3.5, ge=0)  # from the kerb to the building fronts
+    building_length_m: Range = (12.0, 45.0)
+    building_gap_m: Range = (0.0, 8.0)
+    building_depth_m: Range = (10.0, 20.0)
+    building_height_m: Range = (6.0, 30.0)
+    building_rcs_dbsm: float = 25.0
+    pole_spacing_m: float = pydantic.Field(30.0, gt=0)  # street lights along each kerb
+    pole_height_m: float = pydantic.Field(8.0, gt=0)
+    pole_rcs_dbsm: float = 10.0
+    sign_spacing_m: float = pydantic.Field(55.0, gt=0)  # traffic signs on posts along each kerb
+    sign_rcs_dbsm: float = 12.0
+    signal_pole_height_m: float = pydantic.Field(4.5, gt=0)  # one signal pole with a signal head per corner
+    signal_rcs_dbsm: float = 8.0
+    post_rcs_dbsm: float = 3.0
+    barrier_share: float = pydantic.Field(0.15, ge=0, le=1)  # share of kerb blocks lined with Jersey barriers
+    barrier_length_m: float = pydantic.Field(3.8, gt=0)
+    barrier_rcs_dbsm: float = 8.0
+
+    @pydantic.model_validator(mode="after")
+    def _ranges(self) -> "CitySceneryConfig":
+        for name in ("building_length_m", "building_gap_m", "building_depth_m", "building_height_m"):
+            _check_range(getattr(self, name), name)
+        if self.building_length_m[0] <= 0 or self.building_depth_m[0] <= 0 or self.building_height_m[0] <= 0 \
+                or self.building_gap_m[0] < 0:
+            raise ValueError("building sizes must be > 0 and building_gap_m >= 0")
+        return self
+
+
+class UrbanConfig(StrictModel):
+    """A straight city street with signalised cross streets, kerb parking and city scenery (scenario 'urban').
+
+    The main street has `TrafficConfig.lanes_count` lanes in the ego's direction and `opposing_lanes_count` the
+    other way (0: one-way street); a cross street with one lane each way meets it every `block_length_m`.
+    """
+
+    opposing_lanes_count: int = pydantic.Field(1, ge=0, le=3)
+    block_length_m: float = pydantic.Field(110.0, gt=0)  # between intersection centres
+    first_intersection_ahead_m: float = pydantic.Field(70.0, gt=0)  # of the ego start
+    cross_lane_width_m: float = pydantic.Field(3.5, gt=2.0)
+    cross_street_length_m: float = pydantic.Field(80.0, gt=0)  # each side, from the main street's centre line
+    crosswalk_width_m: float = pydantic.Field(3.0, ge=0)
+    cross_vehicles_count: int = pydantic.Field(8, ge=0)  # vehicles on the cross streets near the ego
+    # Arrivals per lane at a red light: at the start, each red approach near the ego holds a queue of
+    # Poisson(arrival rate x time since the light turned red) stopped vehicles, as if traffic had run before.
+    arrival_rate_vps: float = pydantic.Field(0.12, ge=0)
+    parking_width_m: float = pydantic.Field(2.4, ge=0)  # kerb-side parking strip, both sides of the main street
+    parking_occupancy: float = pydantic.Field(0.7, ge=0, le=1)  # share of kerb slots with a parked vehicle
+    parking_gap_m: Range = (0.6, 2.5)  # bumper to bumper between parked vehicles
+    parked_classes: dict[str, float] = pydantic.Field(
+        default_factory=lambda: {"car": 0.68, "van_suv": 0.22, "truck": 0.10})  # class name -> share
+    signals: SignalConfig = SignalConfig()
+    scenery: CitySceneryConfig = CitySceneryConfig()
+
+    @pydantic.model_validator(mode="after")
+    def _ranges(self) -> "UrbanConfig":
+        _check_range(self.parking_gap_m, "parking_gap_m")
+        if not self.parked_classes or sum(self.parked_classes.values()) <= 0 or \
+                min(self.parked_classes.values()) < 0:
+            raise ValueError("parked_classes: shares must be >= 0 and not all zero")
+        return self
+
+
 class TrafficConfig(StrictModel):
     """The traffic of one scene: road layout, moving / stopped / parked vehicles, ego and scenery."""
 
-    scenario: Literal["highway", "merge", "roundabout"] = "highway"
+    scenario: Literal["highway", "merge", "roundabout", "urban"] = "highway"
     lanes_count: int = pydantic.Field(3, ge=1, le=6)
     lane_width_m: float = pydantic.Field(3.75, gt=2.0)
     shoulder_width_m: float = pydantic.Field(3.0, ge=0)  # right hard shoulder (parked vehicles stand on it)
@@ -137,6 +229,7 @@ class TrafficConfig(StrictModel):
     stop_and_go: StopAndGoConfig | None = None
     ego: EgoConfig = EgoConfig()
     scenery: SceneryConfig = SceneryConfig()
+    urban: UrbanConfig = UrbanConfig()  # used by scenario 'urban' only
     # Snapshot window around the ego (ego frame): vehicles outside it are left out of snapshots.
     view_ahead_m: float = pydantic.Field(260.0, gt=0)
     view_behind_m: float = pydantic.Field(60.0, ge=0)
@@ -157,4 +250,21 @@ class TrafficConfig(StrictModel):
             _check_range(self.stop_and_go.leader_ahead_m, "stop_and_go.leader_ahead_m")
         if self.ego.lane is not None and self.ego.lane >= self.lanes_count:
             raise ValueError(f"ego.lane {self.ego.lane} >= lanes_count {self.lanes_count}")
+        if self.scenario == "urban":
+            self._check_urban()
         return self
+
+    def _check_urban(self) -> None:
+        unknown = sorted(set(self.urban.parked_classes) - set(self.classes))
+        if unknown:
+            raise ValueError(f"urban.parked_classes names {unknown}, not in classes {sorted(self.classes)}")
+        if self.parked_count:
+            raise ValueError("parked_count must be 0 for scenario 'urban' (it parks along the kerbs by "
+                             "urban.parking_occupancy)")
+        if self.scenery.guardrails:
+            raise ValueError("scenery.guardrails must be false for scenario 'urban' (city streets have kerbs)")
+        u = self.urban
+        reserved = u.cross_lane_width_m + u.crosswalk_width_m + u.signals.stop_line_setback_m + 8.0
+        if u.block_length_m <= 2 * reserved:
+            raise ValueError(f"urban.block_length_m {u.block_length_m} leaves no street between intersections "
+                             f"(needs > {2 * reserved:.1f} m)")

@@ -12,6 +12,7 @@ from highway_env.road.lane import CircularLane, LineType, SineLane, StraightLane
 from highway_env.road.road import LaneIndex, RoadNetwork
 
 from simradar.traffic.config import TrafficConfig
+from simradar.traffic.urban import StopLine, Street, build_street
 
 N, S, C, EDGE = LineType.NONE, LineType.STRIPED, LineType.CONTINUOUS, LineType.CONTINUOUS_LINE
 ROAD_START_X_M, ROAD_END_X_M = -400.0, 30000.0  # straight roads, highway-env x; the ego starts at x = 0
@@ -28,6 +29,12 @@ class Layout:
     destinations: tuple[str, ...] = ()  # route end nodes (empty: follow the road)
     ego_destination: str | None = None
     corridor: bool = True  # True: scenery clipped to an x range along the road; False: the whole (small) network
+    # Urban only: spawn chains beyond the ego path run along it (opposing lanes) and are filled around the ego;
+    # cross-street chains get their own vehicles; the street, and its stop lines.
+    spawn_along: bool = False
+    cross_chains: tuple[tuple[LaneIndex, ...], ...] = ()
+    street: Street | None = None
+    stop_lines: tuple[StopLine, ...] = ()
 
 
 def chain_lane_at(network: RoadNetwork, chain: tuple[LaneIndex, ...], s_m: float) -> tuple[LaneIndex, float]:
@@ -117,9 +124,22 @@ def _roundabout(cfg: TrafficConfig) -> Layout:
                   corridor=False)
 
 
+def _urban(cfg: TrafficConfig, reach_m: float) -> Layout:
+    """A straight two-way (or one-way) city street with signalised cross streets (see urban.py)."""
+    net, street, stops = build_street(cfg, reach_m)
+    path = tuple((("w0", "e0", i),) for i in range(cfg.lanes_count))
+    opposing = tuple((("e1", "w1", j),) for j in range(cfg.urban.opposing_lanes_count))
+    cross = tuple(((f"c{k}s", f"c{k}n", 0),) for k in range(len(street.intersections_x_m))) + tuple(
+        ((f"c{k}n2", f"c{k}s2", 0),) for k in range(len(street.intersections_x_m)))
+    return Layout(net, path, -street.x_start_m, path + opposing, spawn_along=True, cross_chains=cross, street=street,
+                  stop_lines=stops)
+
+
 BUILDERS = {"highway": _highway, "merge": _merge, "roundabout": _roundabout}
 
 
-def build_layout(cfg: TrafficConfig) -> Layout:
-    """The road network of `cfg.scenario`."""
+def build_layout(cfg: TrafficConfig, reach_m: float = 0.0) -> Layout:
+    """The road network of `cfg.scenario`; `reach_m`: how far the ego can drive (sizes the urban street)."""
+    if cfg.scenario == "urban":
+        return _urban(cfg, reach_m)
     return BUILDERS[cfg.scenario](cfg)

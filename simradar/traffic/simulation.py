@@ -12,14 +12,25 @@ from highway_env.road.road import Road
 
 from simradar.traffic.config import TrafficConfig
 from simradar.traffic.kinematics import StepRecord, interpolate_global, rear_axle
+from simradar.traffic.city import city_scenery, plan_kerbs
 from simradar.traffic.roadside import build_road, build_scenery
 from simradar.traffic.scenarios import Layout, build_layout, chain_lane_at
-from simradar.traffic.vehicles import SimVehicle, SpeedSchedule, VehicleSpec, instance_token, sample_spec
+from simradar.traffic.signals import SignalPlan, SignalRoad
+from simradar.traffic.urban import street_road
+from simradar.traffic.vehicles import JAM_GAP_M, SimVehicle, SpeedSchedule, VehicleSpec, instance_token, sample_spec
 from simradar.world import Boxes, EgoState, RoadGeometry, WorldSnapshot
 
 MIN_SPAWN_GAP_M = 8.0  # bumper-to-bumper gap required when placing a vehicle
 RECYCLE_AHEAD_M = (280.0, 420.0)  # where recycled vehicles reappear, ahead of the ego (corridor layouts)
 FAR_AWAY_M = 400.0  # non-corridor layouts: vehicles this far from the origin are removed
+RESPAWN_ATTEMPTS = 5  # tries to find room for a recycled vehicle
+# Urban: cross-street traffic at the start (intersections this far behind / ahead of the ego), where recycled
+# cross vehicles reappear (intersections ahead) and how far into their cross street.
+CROSS_BEHIND_M, CROSS_AHEAD_M = 40.0, 260.0
+CROSS_RESPAWN_M, CROSS_RESPAWN_SPAN_M = (60.0, 300.0), 25.0
+STOP_GAP_M = 1.0  # a queue's first vehicle stops this far before the stop line
+EMPTY_SLOT_M = 6.0  # kerb length of an empty parking slot
+PARKED_KERB_GAP_M = 0.25  # at most, between a parked vehicle's side and the kerb
 
 
 class TrafficSimulation:
@@ -32,19 +43,36 @@ class TrafficSimulation:
         self._seed, self._scene = int(seed), int(scene_index)
         self._dt_s = 1.0 / config.simulation_frequency_hz
         self._rng = np.random.default_rng([self._seed, self._scene, 0x7AFF1C])
-        self._layout: Layout = build_layout(config)
-        self._road = Road(self._layout.network, np_random=np.random.RandomState(int(self._rng.integers(2**31))),
-                          record_history=False, neighbour_vehicles_connected_lanes=True)
+        self._reach_m = self._reach(duration_s)
+        self._layout: Layout = build_layout(config, self._reach_m)
+        road_rng = np.random.RandomState(int(self._rng.integers(2**31)))
+        if self._layout.stop_lines:
+            street, signals = self._layout.street, config.urban.signals
+            offsets = self._rng.uniform(0.0, signals.cycle_s, len(street.intersections_x_m))
+            if signals.first_red_at_s is not None:  # phase = main_green_s (red starts) at that time
+                first = int(np.searchsorted(street.intersections_x_m, street.stop_offset_m))
+                offsets[first] = (signals.main_green_s - self._rng.uniform(*signals.first_red_at_s)) % signals.cycle_s
+            plan = SignalPlan(signals, offsets)
+            self._road = SignalRoad(self._layout.network, self._layout.stop_lines, plan, np_random=road_rng,
+                                    record_history=False, neighbour_vehicles_connected_lanes=True)
+        else:
+            self._road = Road(self._layout.network, np_random=road_rng, record_history=False,
+                              neighbour_vehicles_connected_lanes=True)
         self._next_index = 0
         self._occupied: list[tuple[int, float, float]] = []  # (chain id, s, length) of placed vehicles
         self.ego = self._spawn_ego()
         self._spawn_stopped()
         self._spawn_leaders()
+        self._spawn_queues()
         self._spawn_traffic()
-        self._parked, parked_specs = self._spawn_parked()
+        self._spawn_cross(config.urban.cross_vehicles_count if self._layout.cross_chains else 0)
+        if self._layout.street is None:
+            self._parked, parked_specs = self._spawn_parked()
+            self.road: RoadGeometry = build_road(self._layout.network, config, self._roi())
+            self.scenery: Boxes = build_scenery(self.road, config.scenery)
+        else:
+            self._parked, parked_specs, self.road, self.scenery = self._build_city()
         self.parked_ids = frozenset(s.token for s in parked_specs)
-        self.road: RoadGeometry = build_road(self._layout.network, config, self._roi(duration_s))
-        self.scenery: Boxes = build_scenery(self.road, config.scenery)
         self._step = 0
         self._last_us = self.start_timestamp_us
         self._prepare_step()
@@ -55,15 +83,24 @@ class TrafficSimulation:
         return instance_token(self._seed, self._scene, self._next_index)
 
     def _chains(self):
+        """Chains the traffic is spread over: the ego path's, then the other spawn chains."""
         return self._layout.ego_path + tuple(c for c in self._layout.spawn_chains if c not in self._layout.ego_path)
 
-    def _free(self, chain_id: int, s_m: float, length_m: float) -> bool:
-        return all(c != chain_id or abs(s - s_m) > (l + length_m) / 2 + MIN_SPAWN_GAP_M
-                   for c, s, l in self._occupied)
+    def _all_chains(self):
+        """`_chains()` followed by the cross-street chains (urban)."""
+        return self._chains() + self._layout.cross_chains
+
+    def _along_s(self, chain: tuple, x_m: float) -> float:
+        """Chain distance of the point of a single-segment chain level with highway-env x = `x_m`."""
+        lane = self._layout.network.get_lane(chain[0])
+        return float(lane.local_coordinates(np.array([x_m, lane.position(0.0, 0.0)[1]]))[0])
+
+    def _free(self, chain_id: int, s_m: float, length_m: float, gap_m: float = MIN_SPAWN_GAP_M) -> bool:
+        return all(c != chain_id or abs(s - s_m) > (l + length_m) / 2 + gap_m for c, s, l in self._occupied)
 
     def _place(self, chain_id: int, s_m: float, spec: VehicleSpec, speed: float, target: float,
                schedule: SpeedSchedule | None = None, lane_change: bool = True) -> SimVehicle:
-        chain = self._chains()[chain_id]
+        chain = self._all_chains()[chain_id]
         index, s_local = chain_lane_at(self._layout.network, chain, s_m)
         lane = self._layout.network.get_lane(index)
         v = SimVehicle(self._road, lane.position(s_local, 0.0), lane.heading_at(s_local), speed, spec, target,
@@ -123,6 +160,8 @@ class TrafficSimulation:
                 chain_id = int(self._rng.integers(len(chains)))
                 if chain_id < n_path:
                     s = self._layout.ego_start_s_m + float(self._rng.uniform(lo, hi))
+                elif self._layout.spawn_along:
+                    s = self._along_s(chains[chain_id], float(self.ego.position[0]) + float(self._rng.uniform(lo, hi)))
                 else:
                     length = sum(self._layout.network.get_lane(i).length for i in chains[chain_id])
                     s = float(self._rng.uniform(0.0, length))
@@ -146,28 +185,97 @@ class TrafficSimulation:
             centres.append([p[0], -p[1], spec.size_wlh_m[2] / 2])
             yaws.append(-lane.heading_at(s_local) + float(self._rng.normal(0.0, 0.03)))
             specs.append(spec)
-        n = len(specs)
-        boxes = Boxes(tuple(s.token for s in specs), tuple(s.category for s in specs),
-                      np.asarray(centres, float).reshape(n, 3), np.array([s.size_wlh_m for s in specs]).reshape(n, 3),
-                      np.asarray(yaws, float), np.zeros((n, 3)), np.zeros(n),
-                      np.array([s.color_rgb for s in specs], np.uint8).reshape(n, 3),
-                      np.array([s.rcs_dbsm for s in specs], float))
-        return boxes, specs
+        return _parked_boxes(specs, centres, yaws), specs
 
-    def _roi(self, duration_s: float):
+    def _spawn_queues(self) -> None:
+        """Stopped queues behind the red stop lines near the ego at the start (urban; see arrival_rate_vps)."""
+        if not self._layout.stop_lines:
+            return
+        chain_of = {chain[0]: i for i, chain in enumerate(self._all_chains())}
+        street, x_ego, plan = self._layout.street, float(self.ego.position[0]), self._road.plan
+        for stop in self._layout.stop_lines:
+            xc = street.intersections_x_m[stop.intersection]
+            red_s = plan.red_for_s(stop.intersection, stop.group, 0.0)
+            if not (-CROSS_BEHIND_M <= xc - x_ego <= CROSS_AHEAD_M) or red_s <= 0:
+                continue
+            chain_id = chain_of[stop.lane_index]
+            front_m = stop.s_m - STOP_GAP_M
+            for _ in range(int(self._rng.poisson(self.config.urban.arrival_rate_vps * red_s))):
+                spec = sample_spec(self._rng, self.config.classes, self._token())
+                s = front_m - spec.size_wlh_m[1] / 2
+                if s < 0 or not self._free(chain_id, s, spec.size_wlh_m[1], JAM_GAP_M / 2):
+                    break
+                self._place(chain_id, s, spec, 0.0, float(self._rng.uniform(*self.config.traffic_speed_mps)))
+                front_m = s - spec.size_wlh_m[1] / 2 - JAM_GAP_M
+
+    def _spawn_cross(self, count: int) -> None:
+        """`count` vehicles on the cross streets of the intersections near the ego (urban)."""
+        if not count:
+            return
+        street, x_ego = self._layout.street, float(self.ego.position[0])
+        near = [k for k, xc in enumerate(street.intersections_x_m) if -CROSS_BEHIND_M <= xc - x_ego <= CROSS_AHEAD_M]
+        first, n_int = len(self._chains()), len(street.intersections_x_m)
+        for _ in range(count if near else 0):
+            spec = sample_spec(self._rng, self.config.classes, self._token())
+            for _attempt in range(20):
+                chain_id = first + near[int(self._rng.integers(len(near)))] + n_int * int(self._rng.integers(2))
+                s = float(self._rng.uniform(0.0, 2 * street.cross_length_m))
+                if self._free(chain_id, s, spec.size_wlh_m[1]):
+                    target = float(self._rng.uniform(*self.config.traffic_speed_mps))
+                    self._place(chain_id, s, spec, 0.9 * target, target).randomize_behavior()
+                    break
+
+    def _build_city(self) -> tuple[Boxes, list[VehicleSpec], RoadGeometry, Boxes]:
+        """Kerb parking, the painted street and the city scenery inside the region of interest (urban)."""
+        cfg, street = self.config, self._layout.street
+        x_lo, x_hi = self._roi_x()
+        kerbs = plan_kerbs(street, self._rng, x_lo, x_hi, cfg.urban.scenery.barrier_share)
+        parked = {name: cfg.classes[name].model_copy(update={"share": share})
+                  for name, share in cfg.urban.parked_classes.items()}
+        specs, centres, yaws = [], [], []
+        for kerb in (k for k in kerbs if not k.closed):
+            x = kerb.x_from_m + float(self._rng.uniform(0.0, 2.0))
+            while x < kerb.x_to_m:
+                if self._rng.random() >= cfg.urban.parking_occupancy:
+                    x += EMPTY_SLOT_M
+                    continue
+                spec = sample_spec(self._rng, parked, self._token())
+                w, length, h = spec.size_wlh_m
+                if x + length > kerb.x_to_m:
+                    break
+                gap = float(np.clip((street.parking_width_m - w) / 2, 0.0, PARKED_KERB_GAP_M))
+                y = street.kerb_y_m(kerb.side) - kerb.side * (w / 2 + gap)
+                centres.append([x + length / 2, -y, h / 2])
+                yaws.append((0.0 if kerb.side > 0 else -np.pi) + float(self._rng.normal(0.0, 0.02)))
+                specs.append(spec)
+                x += length + float(self._rng.uniform(*cfg.urban.parking_gap_m))
+        scenery, walls = city_scenery(street, cfg.urban.scenery, kerbs, self._rng, x_lo, x_hi)
+        painted = street_road(street, x_lo, x_hi)
+        road = RoadGeometry(painted.surface_polygons_global_m, painted.markings, wall_lines_global_m=walls)
+        return _parked_boxes(specs, centres, yaws), specs, road, scenery
+
+    def _reach(self, duration_s: float) -> float:
+        """How far the ego can drive in `duration_s` (its fastest scheduled speed, capped by the speed limit)."""
+        fastest = max([s for _, s in self.config.ego.speed_schedule] + [self.config.ego.initial_speed_mps])
+        return duration_s * min(fastest, self.config.speed_limit_mps)
+
+    def _roi_x(self) -> tuple[float, float]:
+        x0 = float(self.ego.position[0])
+        return x0 - self.config.scenery_behind_m, x0 + self._reach_m + self.config.scenery_beyond_m
+
+    def _roi(self):
         if not self._layout.corridor:
             return lambda p: np.ones(len(p), dtype=bool)
-        fastest = max([s for _, s in self.config.ego.speed_schedule] + [self.config.ego.initial_speed_mps])
-        reach = duration_s * min(fastest, self.config.speed_limit_mps)
-        x0 = float(self.ego.position[0])
-        lo, hi = x0 - self.config.scenery_behind_m, x0 + reach + self.config.scenery_beyond_m
+        lo, hi = self._roi_x()
         return lambda p: (p[:, 0] >= lo) & (p[:, 0] <= hi)
 
     # ---- stepping --------------------------------------------------------------------------------------------
     def _prepare_step(self) -> None:
         """Decide this step's inputs and record the states they act on."""
-        self._road.act()
         t_s = self._step * self._dt_s
+        if isinstance(self._road, SignalRoad):
+            self._road.time_s = t_s
+        self._road.act()
         vehicles = self._road.vehicles
         for v in vehicles:
             v.govern(t_s, self._dt_s)
@@ -189,27 +297,72 @@ class TrafficSimulation:
         self._prepare_step()
 
     def _recycle(self) -> None:
-        """Drop vehicles far behind the ego (or far away); move schedule-free ones ahead as new instances."""
+        """Drop vehicles far behind the ego, far away or past the end of a cross street; move schedule-free ones
+        ahead as new instances (where there is room)."""
         ego, cfg = self.ego, self.config
         heading = np.array([np.cos(ego.heading), np.sin(ego.heading)])
         keep = [ego]
         for v in self._road.vehicles[1:]:
             behind = float(np.dot(v.position - ego.position, heading)) < -cfg.despawn_behind_m
             gone = (not self._layout.corridor) and float(np.linalg.norm(v.position)) > FAR_AWAY_M
+            cross = self._is_cross(v)
+            if cross and not behind:
+                behind = abs(float(v.position[1])) > self._layout.street.cross_length_m
             if not (behind or gone):
                 keep.append(v)
-            elif self._layout.corridor and v.schedule is None:
-                keep.append(self._respawn_ahead(keep))
+                continue
+            if isinstance(self._road, SignalRoad):
+                self._road.forget(v)
+            if self._layout.corridor and v.schedule is None:
+                new = self._respawn_cross(keep) if cross else self._respawn_ahead(keep)
+                if new is not None:
+                    keep.append(new)
         self._road.vehicles[:] = keep
 
-    def _respawn_ahead(self, others: list[SimVehicle]) -> SimVehicle:
+    def _is_cross(self, v: SimVehicle) -> bool:
+        return bool(self._layout.cross_chains) and v.lane_index[0].startswith("c")
+
+    def _room(self, others: list[SimVehicle], index, s_local: float, length_m: float) -> bool:
+        """No vehicle of `others` on lane `index` within a spawn gap of a new one at `s_local`."""
+        lane = self._layout.network.get_lane(index)
+        return all(o.lane_index != index or abs(float(lane.local_coordinates(o.position)[0]) - s_local)
+                   > (o.LENGTH + length_m) / 2 + MIN_SPAWN_GAP_M for o in others)
+
+    def _respawn_ahead(self, others: list[SimVehicle]) -> SimVehicle | None:
         cfg = self.config
         spec = sample_spec(self._rng, cfg.classes, self._token())
-        lane_id = int(self._rng.integers(len(self._layout.ego_path)))
-        x = float(self.ego.position[0]) + float(self._rng.uniform(*RECYCLE_AHEAD_M))
-        index, s_local = chain_lane_at(self._layout.network, self._layout.ego_path[lane_id], x - self._chain_x0())
+        chains = self._chains() if self._layout.spawn_along else self._layout.ego_path
+        for _attempt in range(RESPAWN_ATTEMPTS):
+            lane_id = int(self._rng.integers(len(chains)))
+            x = float(self.ego.position[0]) + float(self._rng.uniform(*RECYCLE_AHEAD_M))
+            if lane_id < len(self._layout.ego_path):
+                index, s_local = chain_lane_at(self._layout.network, chains[lane_id], x - self._chain_x0())
+            else:
+                index, s_local = chains[lane_id][0], self._along_s(chains[lane_id], x)
+            if self._room(others, index, s_local, spec.size_wlh_m[1]):
+                return self._drive_in(index, s_local, spec)
+        return None
+
+    def _respawn_cross(self, others: list[SimVehicle]) -> SimVehicle | None:
+        """A new vehicle at the start of a cross street ahead of the ego, if one has room."""
+        street = self._layout.street
+        x_ego = float(self.ego.position[0])
+        ahead = [k for k, xc in enumerate(street.intersections_x_m) if CROSS_RESPAWN_M[0] <= xc - x_ego
+                 <= CROSS_RESPAWN_M[1]]
+        if not ahead:
+            return None
+        spec = sample_spec(self._rng, self.config.classes, self._token())
+        n_int = len(street.intersections_x_m)
+        chain = self._layout.cross_chains[ahead[int(self._rng.integers(len(ahead)))] + n_int * int(
+            self._rng.integers(2))]
+        s_local = float(self._rng.uniform(0.0, CROSS_RESPAWN_SPAN_M))
+        if not self._room(others, chain[0], s_local, spec.size_wlh_m[1]):
+            return None
+        return self._drive_in(chain[0], s_local, spec)
+
+    def _drive_in(self, index, s_local: float, spec: VehicleSpec) -> SimVehicle:
         lane = self._layout.network.get_lane(index)
-        target = float(self._rng.uniform(*cfg.traffic_speed_mps))
+        target = float(self._rng.uniform(*self.config.traffic_speed_mps))
         v = SimVehicle(self._road, lane.position(s_local, 0.0), lane.heading_at(s_local), 0.9 * target, spec, target)
         v.lane_index, v.lane, v.target_lane_index = index, lane, index
         v.randomize_behavior()
@@ -252,3 +405,13 @@ class TrafficSimulation:
         )
         return WorldSnapshot(timestamp_us, ego, Boxes.concatenate([moving, self._parked]), self.scenery, self.road,
                              self.parked_ids)
+
+
+def _parked_boxes(specs: list[VehicleSpec], centres: list, yaws: list) -> Boxes:
+    """Static vehicle boxes (global frame) of parked vehicles."""
+    n = len(specs)
+    return Boxes(tuple(s.token for s in specs), tuple(s.category for s in specs),
+                 np.asarray(centres, float).reshape(n, 3), np.array([s.size_wlh_m for s in specs]).reshape(n, 3),
+                 np.asarray(yaws, float), np.zeros((n, 3)), np.zeros(n),
+                 np.array([s.color_rgb for s in specs], np.uint8).reshape(n, 3),
+                 np.array([s.rcs_dbsm for s in specs], float))

@@ -21,23 +21,25 @@ def _save(fig, path: Path) -> str:
     return path.name
 
 
-def plot_precision_recall(sweep: list[dict[str, float]], paper: tuple[float, float], no_filter: tuple[float, float],
-                          paper_setting: str, path: Path) -> str:
-    """Recall (x) against precision (y) of the occlusion-filter sweep: one line per tau over N, paper point starred.
-
-    `paper` and `no_filter` are (recall, precision)."""
-    fig, ax = plt.subplots(figsize=(6.4, 4.8))
+def plot_precision_recall(sweep: list[dict[str, float]], filters: dict[str, tuple[float, float]], paper_setting: str,
+                          path: Path) -> str:
+    """Recall (x) against precision (y): the paper rule's N x tau sweep (one line per tau over N) and one marker per
+    scored filter; `filters` maps a name to its (recall, precision)."""
+    fig, ax = plt.subplots(figsize=(7.2, 5.4))
     margins = sorted({r["depth_margin_m"] for r in sweep})
-    colours = plt.cm.viridis(np.linspace(0.0, 0.9, len(margins)))
+    colours = plt.cm.Greys(np.linspace(0.35, 0.8, len(margins)))
     for margin, colour in zip(margins, colours):
         rows = sorted((r for r in sweep if r["depth_margin_m"] == margin), key=lambda r: r["radius_px"])
-        ax.plot([r["recall"] for r in rows], [r["precision"] for r in rows], "o-", ms=3, lw=1, color=colour,
-                label=f"tau = {margin:g} m")
-    ax.plot(*paper, "r*", ms=14, label=f"paper ({paper_setting})")
-    ax.plot(*no_filter, "ks", ms=7, label="no filter")
+        ax.plot([r["recall"] for r in rows], [r["precision"] for r in rows], "-", lw=0.8, color=colour,
+                label=f"paper sweep, tau = {margin:g} m" if margin in (margins[0], margins[-1]) else None)
+    markers = "*os^vDPX<>hp"
+    colours = plt.cm.tab10(np.linspace(0.0, 1.0, 10))
+    for i, (name, (recall, precision)) in enumerate(filters.items()):
+        ax.plot(recall, precision, markers[i % len(markers)], ms=10 if i == 0 else 8, color=colours[i % 10],
+                label=name + (f" ({paper_setting})" if name == "paper" else ""))
     ax.set_xlabel("recall of truth-visible points")
     ax.set_ylabel("precision (kept points truly visible)")
-    ax.set_title("Occlusion filter: N = 5..80 px along each line")
+    ax.set_title("Radar occlusion filters against exact visibility")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, ncol=2)
     return _save(fig, path)
@@ -61,14 +63,16 @@ def plot_projection_errors(errors_px: dict[str, np.ndarray], path: Path) -> str:
     return _save(fig, path)
 
 
-def plot_kind_survival(kinds: list[str], projected: list[float], kept: list[float], path: Path) -> str:
-    """Bars of projected and filter-kept points per truth kind."""
-    fig, ax = plt.subplots(figsize=(6.4, 4.0))
+def plot_filter_kinds(kinds: list[str], survival: dict[str, list[float]], path: Path) -> str:
+    """Grouped bars: the fraction of each truth kind's points that each filter keeps."""
+    fig, ax = plt.subplots(figsize=(8.0, 4.2))
     x = np.arange(len(kinds))
-    ax.bar(x - 0.2, projected, 0.4, label="projected")
-    ax.bar(x + 0.2, kept, 0.4, label="kept by the occlusion filter")
+    width = 0.8 / max(len(survival), 1)
+    for i, (name, values) in enumerate(survival.items()):
+        ax.bar(x - 0.4 + (i + 0.5) * width, np.nan_to_num(values), width, label=name)
     ax.set_xticks(x, kinds)
-    ax.set_ylabel("radar points")
-    ax.set_title("Radar points per truth kind")
-    ax.legend(fontsize=8)
+    ax.set_ylabel("fraction kept")
+    ax.set_ylim(0, 1.05)
+    ax.set_title("Survival per truth kind (visible: vehicle, scenery; never visible: clutter, ghost, under-body)")
+    ax.legend(fontsize=7, ncol=4)
     return _save(fig, path)

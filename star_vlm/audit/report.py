@@ -8,11 +8,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from star_vlm.audit.collect import AuditData, RadarKeyframe
+from star_vlm.audit.collect import AuditData, RadarPoints
 from star_vlm.audit.metrics import binary_scores, confusion_matrix, distance_stats, error_stats
 from star_vlm.audit.truth import KIND_NAMES
 from star_vlm.config import BenchConfig
-from star_vlm.filters import occlusion_keep_mask
+from star_vlm.filters import occlusion_keep_mask_batch
 from star_vlm.labels import MOVING, STATIC, UNKNOWN
 from star_vlm.qa.templates import round_velocity
 
@@ -22,8 +22,7 @@ PHYSICAL_KINDS = (0, 1, 4)  # vehicle, scenery, under-body: a real surface at th
 MOTION_WORDS = {MOVING: "moving", STATIC: "static"}
 
 
-def _cat(keyframes: list, name: str) -> np.ndarray:
-    return np.concatenate([getattr(k, name) for k in keyframes])
+RANGE_BINS_M = (0.0, 20.0, 40.0, 60.0, 80.0, np.inf)  # radar range bins of the per-filter scores
 
 
 def _prefixed(prefix: str, values: dict) -> dict[str, float]:
@@ -37,41 +36,80 @@ def _errors(prefix: str, unit: str, predicted: np.ndarray, truth: np.ndarray) ->
             f"{prefix}_count": float(s.count)}
 
 
-def filter_mode(cfg: BenchConfig) -> str:
-    """The filter rule swept: the configured one, or the paper's 'nearest' when the filter is configured off."""
-    return "nearest" if cfg.occlusion.mode == "off" else cfg.occlusion.mode
+def _range_name(lo: float, hi: float) -> str:
+    return f"{lo:g}_{hi:g}m" if np.isfinite(hi) else f"{lo:g}m_up"
 
 
-def filter_sweep(radar: list[RadarKeyframe], mode: str, radii_px=SWEEP_RADIUS_PX,
+def filter_sweep(radar: RadarPoints, mode: str = "nearest", radii_px=SWEEP_RADIUS_PX,
                  margins_m=SWEEP_DEPTH_MARGIN_M) -> list[dict[str, float]]:
-    """Precision / recall / F1 of the pipeline's occlusion filter at every (N, tau), points whose truth refers to
-    the keyframe camera; the filter itself sees every projected point of the keyframe, as in `star-vlm bench`."""
-    truth = _cat(radar, "truth_visible")[_cat(radar, "truth_refers_to_keyframe")]
+    """Precision / recall / F1 of the paper's rule at every (N, tau), batched over keyframes, scored on points whose
+    truth refers to the keyframe camera; the rule itself sees every projected point, as in `star-vlm bench`."""
+    refers = radar.truth_refers_to_keyframe
+    truth = radar.truth_visible[refers]
     rows = []
     for radius in radii_px:
         for margin in margins_m:
-            kept = np.concatenate([occlusion_keep_mask(k.uv_px, k.depth_m, radius, margin, mode)
-                                   [k.truth_refers_to_keyframe] for k in radar])
+            kept = occlusion_keep_mask_batch(radar.uv_px, radar.depth_m, radar.keyframe, radius, margin, mode)[refers]
             s = binary_scores(kept, truth)
             rows.append({"radius_px": float(radius), "depth_margin_m": float(margin), "precision": s.precision,
                          "recall": s.recall, "f1": s.f1, "kept_count": float(kept.sum())})
     return rows
 
 
+def qa_records_per_point(radar: RadarPoints, cfg: BenchConfig) -> np.ndarray:
+    """(N,) radar QA records the bench writes for a kept point: radial velocity, and motion where dyn_prop is known."""
+    motion = (radar.label_motion != UNKNOWN).astype(float) * ("motion" in cfg.prompt.tasks)
+    return motion + float("radial_velocity" in cfg.prompt.tasks)
+
+
+def scores_of(prefix: str, kept: np.ndarray, radar: RadarPoints, records: np.ndarray) -> dict[str, float]:
+    """P / R / F1, survival per truth kind and per range bin, QA records on hidden points and label MAE of one
+    keep mask (N,) over the points whose truth refers to the keyframe camera."""
+    refers = radar.truth_refers_to_keyframe
+    k, visible, kind = kept[refers], radar.truth_visible[refers], radar.truth_kind[refers]
+    rng, rec = radar.range_m[refers], records[refers]
+    out = _prefixed(prefix, binary_scores(k, visible).as_dict())
+    out[f"{prefix}.kept_fraction"] = float(k.mean()) if len(k) else float("nan")
+    for code, name in enumerate(KIND_NAMES):
+        sel = kind == code
+        out[f"{prefix}.kind.{name}.survival_fraction"] = float(k[sel].mean()) if sel.any() else float("nan")
+    for lo, hi in zip(RANGE_BINS_M[:-1], RANGE_BINS_M[1:]):
+        sel = (rng >= lo) & (rng < hi)
+        s = binary_scores(k[sel], visible[sel])
+        out |= {f"{prefix}.range.{_range_name(lo, hi)}.precision": s.precision,
+                f"{prefix}.range.{_range_name(lo, hi)}.recall": s.recall,
+                f"{prefix}.range.{_range_name(lo, hi)}.f1": s.f1,
+                f"{prefix}.range.{_range_name(lo, hi)}.count": float(sel.sum())}
+    written = rec * k
+    out[f"{prefix}.qa_records_not_visible_fraction"] = (
+        float(written[~visible].sum() / written.sum()) if written.sum() else float("nan"))
+    label_v, truth_v = radar.label_radial_velocity_mps[refers][k], radar.truth_radial_velocity_mps[refers][k]
+    out[f"{prefix}.radial_velocity_mae_mps"] = error_stats(label_v, truth_v).mae
+    return out
+
+
 def filter_metrics(data: AuditData, cfg: BenchConfig, sweep: list[dict[str, float]]) -> dict[str, float]:
-    refers = _cat(data.radar, "truth_refers_to_keyframe")
-    kept, visible = _cat(data.radar, "kept")[refers], _cat(data.radar, "truth_visible")[refers]
-    kind = _cat(data.radar, "truth_kind")[refers]
-    out = {"filter.paper.radius_px": cfg.occlusion.radius_px,
-           "filter.paper.depth_margin_m": cfg.occlusion.depth_margin_m,
+    """Scores of the configured filter (`filter.configured.*`, `filter.kind.*`), of every scored filter
+    (`filter.<name>.*`), of the oracle that keeps exactly the visible points, and the best point of the sweep."""
+    radar = data.radar
+    refers = radar.truth_refers_to_keyframe
+    kept, visible, kind = radar.kept[refers], radar.truth_visible[refers], radar.truth_kind[refers]
+    records = qa_records_per_point(radar, cfg)
+    out = {"filter.paper.radius_px": cfg.filter.paper.radius_px,
+           "filter.paper.depth_margin_m": cfg.filter.paper.depth_margin_m,
            "filter.scored_points_count": float(len(kept)),
-           "filter.points_other_camera_count": float((~refers).sum())}
-    out |= _prefixed("filter.paper", binary_scores(kept, visible).as_dict())
-    out |= _prefixed("filter.none", binary_scores(np.ones_like(visible), visible).as_dict())
-    best = max(sweep, key=lambda r: -1.0 if np.isnan(r["f1"]) else r["f1"])
-    out |= {"filter.best.f1": best["f1"], "filter.best.precision": best["precision"],
-            "filter.best.recall": best["recall"], "filter.best.radius_px": best["radius_px"],
-            "filter.best.depth_margin_m": best["depth_margin_m"]}
+           "filter.points_other_camera_count": float((~refers).sum()),
+           "filter.lidar_keyframes_count": float(data.filters.lidar_keyframes)}
+    out |= scores_of("filter.configured", radar.kept, radar, records)
+    for name, mask in data.filters.kept.items():
+        out |= scores_of(f"filter.{name}", mask, radar, records)
+        out[f"filter.{name}.seconds"] = data.filters.seconds[name]
+    out |= scores_of("filter.oracle", radar.truth_visible, radar, records)
+    best = max(sweep, key=lambda r: -1.0 if np.isnan(r["f1"]) else r["f1"]) if sweep else None
+    if best is not None:
+        out |= {"filter.best.f1": best["f1"], "filter.best.precision": best["precision"],
+                "filter.best.recall": best["recall"], "filter.best.radius_px": best["radius_px"],
+                "filter.best.depth_margin_m": best["depth_margin_m"]}
     for code, name in enumerate(KIND_NAMES):
         sel = kind == code
         n, n_kept = int(sel.sum()), int(kept[sel].sum())
@@ -103,15 +141,15 @@ def _oracle_floor(label_mps: np.ndarray, truth_mps: np.ndarray) -> float:
 
 
 def radar_label_metrics(data: AuditData) -> dict[str, float]:
-    """Labels of the points the bench keeps (occlusion filter at the configured N, tau), against truth."""
-    kept = _cat(data.radar, "kept")
-    label_v = _cat(data.radar, "label_radial_velocity_mps")[kept]
-    truth_v = _cat(data.radar, "truth_radial_velocity_mps")[kept]
-    kind = _cat(data.radar, "truth_kind")[kept]
+    """Labels of the points the bench keeps (the configured filter), against truth."""
+    radar = data.radar
+    kept = radar.kept
+    label_v = radar.label_radial_velocity_mps[kept]
+    truth_v = radar.truth_radial_velocity_mps[kept]
+    kind = radar.truth_kind[kept]
     out = _errors("radar_labels.radial_velocity", "mps", label_v, truth_v)
     out["radar_labels.oracle_floor_mae_mps"] = _oracle_floor(label_v, truth_v)
-    out |= _motion("radar_labels.motion", _cat(data.radar, "label_motion")[kept],
-                   _cat(data.radar, "truth_moving")[kept])
+    out |= _motion("radar_labels.motion", radar.label_motion[kept], radar.truth_moving[kept])
     for code, name in enumerate(KIND_NAMES):
         sel = kind == code
         s = error_stats(label_v[sel], truth_v[sel])
@@ -122,32 +160,30 @@ def radar_label_metrics(data: AuditData) -> dict[str, float]:
 
 
 def anno_label_metrics(data: AuditData) -> dict[str, float]:
-    label_v, truth_v = _cat(data.anno, "label_radial_velocity_mps"), _cat(data.anno, "truth_radial_velocity_mps")
+    anno = data.anno
+    label_v, truth_v = anno.label_radial_velocity_mps, anno.truth_radial_velocity_mps
     out = _errors("anno_labels.radial_velocity", "mps", label_v, truth_v)
-    out |= _errors("anno_labels.box_velocity_only.radial_velocity", "mps", _cat(data.anno, "label_box_only_mps"),
+    out |= _errors("anno_labels.box_velocity_only.radial_velocity", "mps", anno.label_box_only_mps,
                    truth_v)
-    err = _cat(data.anno, "box_velocity_error_mps")
+    err = anno.box_velocity_error_mps
     out["anno_labels.box_velocity_error_xy_mae_mps"] = float(err.mean()) if len(err) else float("nan")
     out["anno_labels.oracle_floor_mae_mps"] = _oracle_floor(label_v, truth_v)
     out["anno_labels.boxes_without_velocity_count"] = float(data.boxes_without_velocity)
-    out |= _motion("anno_labels.motion", _cat(data.anno, "label_motion"), _cat(data.anno, "truth_moving"))
+    out |= _motion("anno_labels.motion", anno.label_motion, anno.truth_moving)
     out |= _errors("ego_labels.speed", "mps", data.ego_label_speed_mps, data.ego_truth_speed_mps)
     return out
 
 
 def projection_metrics(data: AuditData) -> tuple[dict[str, float], dict[str, np.ndarray]]:
     """Pixel errors of the pipeline projection against the true scatterer pixels, split by cause; also the errors."""
-    kind = _cat(data.radar, "truth_kind")
-    uv = _cat(data.radar, "uv_px")
-    px = [k.pixels for k in data.radar]
-    cat = lambda name: np.concatenate([getattr(p, name) for p in px])  # noqa: E731
-    use = np.isin(kind, PHYSICAL_KINDS) & cat("in_front")
-    static, z0, moved = cat("uv_static_px")[use], cat("uv_static_z0_px")[use], cat("uv_moved_px")[use]
+    kind, uv, px = data.radar.truth_kind, data.radar.uv_px, data.radar.pixels
+    use = np.isin(kind, PHYSICAL_KINDS) & px.in_front
+    static, z0, moved = px.uv_static_px[use], px.uv_static_z0_px[use], px.uv_moved_px[use]
     errors = {"error": np.linalg.norm(uv[use] - moved, axis=1),
               "noise": np.linalg.norm(uv[use] - z0, axis=1),
               "z0": np.linalg.norm(z0 - static, axis=1),
               "time_offset": np.linalg.norm(static - moved, axis=1)}
-    out = {"projection.moved_with_body_count": float(cat("body_moved")[use].sum())}
+    out = {"projection.moved_with_body_count": float(px.body_moved[use].sum())}
     for cause, values in errors.items():
         out |= {f"projection.{cause}_px_{stat}" if stat != "count" else f"projection.{cause}_count": float(v)
                 for stat, v in distance_stats(values).items()}

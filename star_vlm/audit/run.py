@@ -1,25 +1,33 @@
 """`run_audit`: the pipeline on a simulated dataroot held against truth -> OUT/audit.json and OUT/*.png."""
 from __future__ import annotations
 
+import time
 from pathlib import Path
 
-import star_vlm
 from star_vlm.audit.collect import collect
-from star_vlm.audit.plots import plot_kind_survival, plot_precision_recall, plot_projection_errors
+from star_vlm.audit.plots import plot_filter_kinds, plot_precision_recall, plot_projection_errors
 from star_vlm.audit.report import (
-    SWEEP_DEPTH_MARGIN_M, SWEEP_RADIUS_PX, anno_label_metrics, filter_metrics, filter_mode, filter_sweep,
-    projection_metrics, radar_label_metrics,
+    SWEEP_DEPTH_MARGIN_M, SWEEP_RADIUS_PX, anno_label_metrics, filter_metrics, filter_sweep, projection_metrics,
+    radar_label_metrics,
 )
 from star_vlm.audit.truth import KIND_NAMES, truth_root
 from star_vlm.config import BenchConfig
-from star_vlm.errors import StarVLMError
+from star_vlm.filters import FILTERS, get_filter
 from star_vlm.jsonio import write_json
+from star_vlm.outdir import check_out
+from star_vlm.provenance import provenance
 
 AUDIT_FILE = "audit.json"
 NOTES = {
     "filter": "positive class = truth visible; scored on projected points whose truth camera_token is the keyframe "
-              "camera; 'none' keeps every point; survival_fraction = kept / projected per truth kind",
-    "radar_labels": "points kept by the occlusion filter; label = (x vx + y vy) / r from the pcd, truth = "
+              "camera; filter.<name>.* for every scored filter on the same points (configured = what the bench "
+              "writes, oracle = keeps exactly the visible points, none = keeps all); survival_fraction = kept / "
+              "projected per truth kind; range bins by radar range; qa_records_not_visible_fraction = share of the "
+              "radar QA records the bench would write (radial velocity, and motion where dyn_prop is known) whose "
+              "point is truly not visible; radial_velocity_mae_mps = label vs truth on the kept points; "
+              "filter.<name>.seconds = its keep mask's wall time (lidar loading counted in the first lidar filter); "
+              "lidar_keyframes_count = 0: the lidar filters had no lidar and kept every point",
+    "radar_labels": "points kept by the configured filter; label = (x vx + y vy) / r from the pcd, truth = "
                     "radial_velocity_mps relative to the RADAR (the QA text says 'relative to the camera'); "
                     "oracle_floor = MAE of two-decimal truth answers scored against the two-decimal labels",
     "anno_labels": "boxes the bench queries (IoU filter, query point in image); truth = (v_box - v_camera) . u from "
@@ -31,18 +39,20 @@ NOTES = {
 }
 
 
-def run_audit(dataroot: str | Path, version: str, out: str | Path, cfg: BenchConfig = BenchConfig()) -> dict:
-    """Audit DATAROOT/VERSION (a simradar export) with config `cfg`; write OUT/audit.json and plots; return it."""
-    dataroot, out = Path(dataroot), Path(out)
+def run_audit(dataroot: str | Path, version: str, out: str | Path, cfg: BenchConfig = BenchConfig(),
+              filters: tuple[str, ...] | None = None, overwrite: bool = False, run=None) -> dict:
+    """Audit DATAROOT/VERSION (a simradar export) with config `cfg`, scoring the named filters (default: every
+    registered one); write OUT/audit.json and plots (a non-empty OUT only with `overwrite`); return the report."""
+    t0 = time.perf_counter()
+    dataroot = Path(dataroot)
     truth_root(dataroot)
-    if out.exists() and not out.is_dir():
-        raise StarVLMError(f"{out}: --out exists and is not a directory")
-    data = collect(dataroot, version, cfg)
-    mode = filter_mode(cfg)
-    radii = tuple(sorted(set(SWEEP_RADIUS_PX) | {cfg.occlusion.radius_px}))
-    margins = tuple(sorted(set(SWEEP_DEPTH_MARGIN_M) | {cfg.occlusion.depth_margin_m}))
-    sweep = filter_sweep(data.radar, mode, radii, margins)
-    metrics = {"dataset.keyframes_audited_count": float(len(data.radar)),
+    out = check_out(out, overwrite, "audit files")
+    names = tuple(FILTERS) if filters is None else tuple(dict.fromkeys(get_filter(n).name for n in filters))
+    data = collect(dataroot, version, cfg, names, run=run)  # run: a PipelineRun of this dataroot + cfg, or None
+    radii = tuple(sorted(set(SWEEP_RADIUS_PX) | {cfg.filter.paper.radius_px}))
+    margins = tuple(sorted(set(SWEEP_DEPTH_MARGIN_M) | {cfg.filter.paper.depth_margin_m}))
+    sweep = filter_sweep(data.radar, "nearest", radii, margins)
+    metrics = {"dataset.keyframes_audited_count": float(data.keyframes),
                "dataset.samples_skipped_count": float(len(data.skipped))}
     metrics |= filter_metrics(data, cfg, sweep)
     metrics |= radar_label_metrics(data)
@@ -50,22 +60,20 @@ def run_audit(dataroot: str | Path, version: str, out: str | Path, cfg: BenchCon
     projection, errors_px = projection_metrics(data)
     metrics |= projection
     out.mkdir(parents=True, exist_ok=True)
+    scored = names + ("oracle",)
+    points = {n: (metrics[f"filter.{n}.recall"], metrics[f"filter.{n}.precision"]) for n in scored}
     plots = [
-        plot_precision_recall(sweep, (metrics["filter.paper.recall"], metrics["filter.paper.precision"]),
-                              (metrics["filter.none.recall"], metrics["filter.none.precision"]),
-                              f"N = {cfg.occlusion.radius_px:g} px, tau = {cfg.occlusion.depth_margin_m:g} m",
-                              out / "filter_precision_recall.png"),
+        plot_precision_recall(sweep, points, f"paper: N = {cfg.filter.paper.radius_px:g} px, "
+                              f"tau = {cfg.filter.paper.depth_margin_m:g} m", out / "filter_precision_recall.png"),
         plot_projection_errors(errors_px, out / "projection_error_hist.png"),
-        plot_kind_survival(list(KIND_NAMES), [metrics[f"filter.kind.{k}.projected_count"] for k in KIND_NAMES],
-                           [metrics[f"filter.kind.{k}.kept_count"] for k in KIND_NAMES], out / "filter_kinds.png"),
+        plot_filter_kinds(list(KIND_NAMES), {n: [metrics[f"filter.{n}.kind.{k}.survival_fraction"] for k in KIND_NAMES]
+                                             for n in scored}, out / "filter_kinds.png"),
     ]
-    report = {
-        "schema_version": star_vlm.SCHEMA_VERSION,
-        "star_vlm_version": star_vlm.__version__,
-        "dataroot": str(dataroot),
-        "version": version,
-        "config": cfg.model_dump(mode="json"),
-        "filter_sweep_mode": mode,
+    metrics["timing.audit_seconds"] = time.perf_counter() - t0
+    report = provenance(dataroot, version, cfg) | {
+        "filter_name": get_filter(cfg.filter.name).name,
+        "filters_scored": list(names),
+        "filter_sweep_mode": "nearest",
         "filter_sweep": sweep,
         "metrics": dict(sorted(metrics.items())),
         "notes": NOTES,

@@ -1,6 +1,7 @@
 """Baseline predictions as raw answer texts, so `star_vlm.evaluate.metrics.score` treats them like a model's.
 
-- prior: the training split's mean velocity per task and its majority motion class;
+- prior: the best constant answer per source and task: the training split's median velocity (the constant that
+  minimises the MAE) and its majority motion class (the constant that maximises accuracy);
 - oracle: the exact truth of a simulated dataset (shows the noise floor of radar labels);
 - flow: the language-free optical-flow baseline of `star_vlm.baselines.flow`.
 """
@@ -19,20 +20,34 @@ from star_vlm.evaluate.records import QARecord
 from star_vlm.qa.templates import answer
 
 
+def label_number(record: QARecord) -> float:
+    """The numeric label of a velocity record (`label_value` where the record carries one, else `label`), m/s."""
+    value = getattr(record, "label_value", None)
+    return float(record.label if value is None else value)
+
+
+def prior_constants(train: Sequence[QARecord]) -> dict[tuple[str, str], str | float]:
+    """{(source, task): best constant}: the median velocity (minimises the MAE) and the majority motion class
+    (maximises accuracy) of the training records of that source and task."""
+    constant: dict[tuple[str, str], str | float] = {}
+    for key in sorted({(r.source, r.task) for r in train}):
+        group = [r for r in train if (r.source, r.task) == key]
+        if key[1] == "motion":
+            counts = Counter(r.label for r in group)
+            constant[key] = max(sorted(counts), key=lambda label: counts[label])  # ties: alphabetical, stable
+        else:
+            constant[key] = float(np.median([label_number(r) for r in group]))
+    return constant
+
+
 def prior_predictions(train: Sequence[QARecord], records: Sequence[QARecord]) -> dict[str, str]:
-    """Predict the training split's mean velocity (per task) and majority motion class for every record."""
-    constant: dict[str, str | float] = {}
-    for task in ("radial_velocity", "ego_velocity"):
-        values = [float(r.label) for r in train if r.task == task]
-        if values:
-            constant[task] = float(np.mean(values))
-    motions = Counter(r.label for r in train if r.task == "motion")
-    if motions:
-        constant["motion"] = motions.most_common(1)[0][0]
-    missing = sorted({r.task for r in records} - set(constant))
+    """Answer every record with the best constant of its source and task (`prior_constants` of `train`)."""
+    constant = prior_constants(train)
+    missing = sorted({(r.source, r.task) for r in records} - set(constant))
     if missing:
-        raise StarVLMError(f"prior baseline: the training records have no labels for task(s) {', '.join(missing)}")
-    return {r.id: answer(r.task, constant[r.task]) for r in records}
+        raise StarVLMError("prior baseline: the training records have no labels for "
+                           + ", ".join(f"{s}/{t}" for s, t in missing))
+    return {r.id: answer(r.task, constant[(r.source, r.task)]) for r in records}
 
 
 def oracle_predictions(records: Sequence[QARecord], truth: Mapping[str, str | float]) -> dict[str, str]:

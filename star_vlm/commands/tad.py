@@ -15,13 +15,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--window-s", type=float, default=2.0, help="ego-motion window before each keyframe, s "
                                                                     "(default: %(default)s)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the MCQ distractors (default: %(default)s)")
+    parser.add_argument("--overwrite", action="store_true", help="replace the TAD files of a non-empty --out")
 
 
 def main(args: argparse.Namespace) -> int:
     import json
 
     from star_vlm.evaluate.tad_sim import tad_records_from_dataset, write_tad
+    from star_vlm.outdir import check_out
 
+    check_out(args.out, args.overwrite, "TAD files")
     build = tad_records_from_dataset(args.dataroot, args.version, frames=args.frames, window_s=args.window_s,
                                      seed=args.seed)
     paths = write_tad(build, args.out)

@@ -59,10 +59,20 @@ STATISTICS: tuple[Statistic, ...] = (
     _c("qa.anno.motion", "label of an anno motion question", "QA labels"),
     _n("qa.anno.radial_velocity_mps", "m/s", "label of an anno radial-velocity question", "QA labels"),
     _n("qa.ego.ego_velocity_mps", "m/s", "label of an ego-velocity question", "QA labels"),
+    _n("radar.keyframe_raw_count", "count", "points of a keyframe pcd of the radar channel, no filter (from its size "
+       "when a size list is given)", "radar files"),
+    _c("radar.keyframe_at_cap", "whether a keyframe pcd holds the 125-cluster cap ('at_cap') or fewer", "radar files"),
+    _n("radar.raw.range_m", "m", "range of a raw point (every point of the pcds read, no filter)", "radar files"),
+    _n("radar.raw.rcs_dbsm", "dBsm", "RCS of a raw point", "radar files"),
+    _c("radar.raw.default_filter", "devkit default filters' verdict on a raw point ('kept' / 'dropped')",
+       "radar files"),
+    *(_c(f"radar.raw.{f}", f"{f} code of a raw point", "radar files") for f in (
+        "invalid_state", "ambig_state", "dyn_prop", "pdh0", "x_rms", "y_rms", "vx_rms", "vy_rms")),
 )
 BY_NAME = {s.name: s for s in STATISTICS}
 RADAR_FILE_STATISTICS = tuple(s.name for s in STATISTICS if s.name.startswith("radar.") and "in_image" not in s.name
                               and "unoccluded" not in s.name)
+RAW_FILE_STATISTICS = tuple(s.name for s in STATISTICS if s.group == "radar files")  # computable from loose pcds
 
 
 def statistic(name: str) -> Statistic:

@@ -1,4 +1,5 @@
-"""OUT/report.md of a comparison: the ranked table, one figure per statistic with its numbers, a frame per side."""
+"""OUT/report.md of a comparison: the ranked table, one figure per statistic with its numbers, the two sides' frames
+side by side (a loose-pcd real side shows the first CAM_FRONT image found in its folder, without radar points)."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -83,10 +84,9 @@ def write_report(result: dict, sim: DatasetSamples, real_samples: dict[str, np.n
         stat = next(s for s in STATISTICS if s.name == row["statistic"])
         w1 = f"{_f(row[w1_key(stat)])} {stat.unit}" if stat.kind == "numeric" else "-"
         lines.append(f"| {row['rank']} | {row['statistic']} | {_f(row['gap'])} | {row['gap_measure']} | {w1} |")
-    lines += ["", "## Frames", ""]
-    for side, name in frames.items():
-        lines.append(f"![{side} frame]({FIGURES_DIR}/{name})" if name else f"({side}: no frame, samples file only)")
-        lines.append("")
+    lines += ["", "## Frames", "", "| sim | real |", "|---|---|",
+              "| " + " | ".join(f"![{side} frame]({FIGURES_DIR}/{name})" if name else f"({side}: no frame, samples "
+                                f"file only)" for side, name in frames.items()) + " |", ""]
     group = None
     for stat in STATISTICS:
         rec = result["statistics"][stat.name]

@@ -9,25 +9,44 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-import star_vlm
 from star_vlm.compare.catalogue import STATISTICS
 from star_vlm.compare.distances import compare_statistic, w1_key
 from star_vlm.compare.references import REFERENCES
 from star_vlm.compare.report import write_report
-from star_vlm.compare.samples import DatasetSamples, collect_samples, load_samples
+from star_vlm.compare.samples import DatasetSamples, collect_loose_samples, collect_samples, load_samples
 from star_vlm.config import BenchConfig
 from star_vlm.errors import StarVLMError
+from star_vlm.provenance import provenance
 from star_vlm.jsonio import finite_or_none, write_json
 
 COMPARE_FILE = "compare.json"
 SAMPLES_FILES = {"sim": "samples_sim.npz", "real": "samples_real.npz"}
 
 
-def _side(flag: str, root: str | Path, version: str, cfg: BenchConfig, progress: bool) -> DatasetSamples:
+def _side(flag: str, root: str | Path, version: str, cfg: BenchConfig, progress: bool,
+          size_list: str | Path | None = None) -> DatasetSamples:
+    """One side's samples: a nuScenes dataroot (ROOT/VERSION exists), else (real side only) a folder of loose pcds."""
     try:
+        if flag == "--real" and _loose_folder(Path(root), version):
+            return collect_loose_samples(root, size_list, cfg.radar.channel)
+        if size_list is not None:
+            raise StarVLMError(f"--real-sizes is for a folder of loose pcds; {root} is a nuScenes dataroot")
         return collect_samples(root, version, cfg, progress, label=flag.lstrip("-"))
     except StarVLMError as exc:
         raise StarVLMError(f"{flag} {root}: {exc}") from None
+
+
+def _loose_folder(root: Path, version: str) -> bool:
+    """ROOT is a folder of loose radar pcds: no VERSION folder, no folder holding a sample_data table, some .pcd file.
+    A folder with neither raises, naming both forms."""
+    if not root.is_dir():
+        raise StarVLMError(f"{root}: folder not found")
+    if (root / version).is_dir() or any((p / "sample_data.json").is_file() for p in root.iterdir() if p.is_dir()):
+        return False
+    if next(root.rglob("*.pcd"), None) is None:
+        raise StarVLMError(f"{root}: neither a nuScenes dataroot (version folder '{version}' not found) nor a folder "
+                           f"of loose radar .pcd files")
+    return True
 
 
 def ranking(statistics: dict[str, dict]) -> list[dict]:
@@ -45,8 +64,10 @@ def ranking(statistics: dict[str, dict]) -> list[dict]:
 
 def run_compare(sim: str | Path, out: str | Path, real: str | Path | None = None, sim_version: str = "v1.0-sim",
                 real_version: str = "v1.0-mini", cfg: BenchConfig = BenchConfig(),
-                real_samples: str | Path | None = None, plots: bool = True, progress: bool = True) -> dict:
-    """Compare SIM/SIM_VERSION against REAL/REAL_VERSION (or against a saved real-side samples file)."""
+                real_samples: str | Path | None = None, plots: bool = True, progress: bool = True,
+                real_sizes: str | Path | None = None) -> dict:
+    """Compare SIM/SIM_VERSION against REAL/REAL_VERSION, a folder of loose real pcds (with an optional size list
+    REAL_SIZES for the keyframe counts), or a saved real-side samples file."""
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise StarVLMError(f"{out}: --out exists and is not a directory")
@@ -56,9 +77,12 @@ def run_compare(sim: str | Path, out: str | Path, real: str | Path | None = None
         raise StarVLMError(f"--sim and --real are the same dataset ({sim}, version {sim_version})")
     sim_side = _side("--sim", sim, sim_version, cfg, progress)
     if real is not None:
-        real_side = _side("--real", real, real_version, cfg, progress)
-        real_info = {"dataroot": str(real), "version": real_version, "keyframes_used": real_side.keyframes_used,
+        real_side = _side("--real", real, real_version, cfg, progress, real_sizes)
+        real_info = {"dataroot": str(real), "version": real_side.version, "keyframes_used": real_side.keyframes_used,
                      "samples_skipped_count": len(real_side.skipped)}
+        if real_side.version == "loose-pcd":
+            real_info.update(pcd_files=real_side.keyframes_used, size_list=None if real_sizes is None
+                             else str(real_sizes))
         real_values, real_frame = real_side.samples, real_side.frame
     else:
         real_values, real_frame = load_samples(real_samples), None
@@ -71,12 +95,10 @@ def run_compare(sim: str | Path, out: str | Path, real: str | Path | None = None
     for name, refs in REFERENCES.items():
         statistics[name]["nuscenes_reference"] = refs
     result = {
-        "schema_version": star_vlm.SCHEMA_VERSION,
-        "star_vlm_version": star_vlm.__version__,
+        **provenance(None, None, cfg),  # the two datasets are named under "sim" and "real"
         "sim": {"dataroot": str(sim), "version": sim_version, "keyframes_used": sim_side.keyframes_used,
                 "samples_skipped_count": len(sim_side.skipped)},
         "real": real_info,
-        "config": cfg.model_dump(mode="json"),
         "statistics": statistics,
         "ranking": ranking(statistics),
         "samples_files": {"sim": SAMPLES_FILES["sim"], "real": SAMPLES_FILES["real"] if real is not None

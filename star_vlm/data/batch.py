@@ -27,7 +27,8 @@ class KeyframeBatch:
     camera_from_global: np.ndarray  # (B, 4, 4) global -> camera frame at the camera time
     camera_position_global_m: np.ndarray  # (B, 3) camera origin at the camera time
     camera_velocity_global_mps: np.ndarray  # (B, 3)
-    ego_velocity_ego_mps: np.ndarray  # (B, 3) ego-frame origin velocity at the camera time, ego frame
+    ego_velocity_ego_mps: np.ndarray  # (B, 3) ego-frame origin velocity at the camera time, ego frame; NaN: unknown
+    ego_velocity_source: tuple[str, ...]  # (B,) "poses" | "can_bus"
     sweep_tokens: tuple[str, ...]  # (S,) radar sample_data
     sweep_keyframe: np.ndarray  # (S,) int64 owner keyframe, non-decreasing
     sweep_index: np.ndarray  # (S,) int64 index among its keyframe's sweeps (0 = keyframe sweep)
@@ -62,6 +63,7 @@ def batch_from_records(records: list[KeyframeRecord]) -> KeyframeBatch:
                                            for c in cams]).reshape(-1, 3),
         camera_velocity_global_mps=np.array([r.camera_velocity_global_mps for r in records]).reshape(-1, 3),
         ego_velocity_ego_mps=np.array([r.ego_velocity_ego_mps for r in records]).reshape(-1, 3),
+        ego_velocity_source=tuple(r.ego_velocity_source for r in records),
         sweep_tokens=tuple(sw.token for _, _, sw in sweeps),
         sweep_keyframe=np.array([b for b, _, _ in sweeps], dtype=np.int64),
         sweep_index=np.array([i for _, i, _ in sweeps], dtype=np.int64),

@@ -22,7 +22,7 @@ from nuscenes.nuscenes import NuScenes
 from star_vlm.config import BenchConfig
 from star_vlm.data.batch import KeyframeBatch, batch_from_records
 from star_vlm.data.can_bus import can_pose_path, can_velocity_at
-from star_vlm.data.loader import SampleError, SkippedSample, _can_stream, load_keyframe
+from star_vlm.data.loader import SampleError, SkippedSample, _can_stream, load_keyframe, velocity_pose_pair
 from star_vlm.data.pcd import COL, RADAR_COLUMNS, RADAR_FILTERS, _dtype, _header
 from star_vlm.data.tables import get_record, rotation_matrices, transform_matrices
 from star_vlm.errors import StarVLMError
@@ -184,7 +184,7 @@ def load_batch(nusc: NuScenes, pairs: list[tuple[dict, dict]], cfg: BenchConfig,
             try:
                 records.append(load_keyframe(nusc, scene, sample, cfg))
             except SampleError as exc:
-                skipped.append(SkippedSample(sample["token"], str(exc)))
+                skipped.append(SkippedSample.of(sample["token"], exc))
         return batch_from_records(records), skipped
     index = annotation_index(nusc) if index is None else index
     files, headers, root = _files or _Files(nusc.dataroot), {}, nusc.dataroot
@@ -223,12 +223,8 @@ def load_batch(nusc: NuScenes, pairs: list[tuple[dict, dict]], cfg: BenchConfig,
                 if not (files.exists(frame["filename"]) and _size_ok(frame)
                         and _intrinsic_ok(nusc, frame, intrinsic_ok)):
                     raise _Reject
-            if not cam["prev"] and not cam["next"]:
-                raise _Reject
-            prev = nusc.get("sample_data", cam["prev"]) if cam["prev"] else cam
-            nxt = nusc.get("sample_data", cam["next"]) if cam["next"] else cam
-            if nxt["timestamp"] <= prev["timestamp"]:
-                raise _Reject
+            pair = velocity_pose_pair(nusc, sample, cam)
+            prev, nxt = (cam, cam) if pair is None else pair  # no pair: equal times give NaN velocities
             chain, token = [], data[radar_ch]
             while token and len(chain) < cfg.radar.sweeps:
                 sd = nusc.get("sample_data", token)
@@ -292,7 +288,7 @@ def _reference_reject(nusc: NuScenes, scene: dict, sample: dict, cfg: BenchConfi
     try:
         load_keyframe(nusc, scene, sample, cfg)
     except SampleError as exc:
-        skipped.append(SkippedSample(sample["token"], str(exc)))
+        skipped.append(SkippedSample.of(sample["token"], exc))
         return
     raise StarVLMError(f"sample {sample['token']}: the batch loader rejected it but load_keyframe reads it; "
                        f"please report this disagreement")
@@ -348,12 +344,14 @@ def _assemble(nusc, kf, sweeps, decoded, anns, index, pose_list, calib_list) -> 
     camera_from_global = _invert_rigid(ego_from_camera) @ _invert_rigid(global_from_ego)
     cam_offset = np.concatenate([ego_from_camera[:, :3, 3], np.ones((len(kf), 1))], axis=1)[..., None]  # (B, 4, 1)
     dt_s = 1e-6 * (np.array(t_next, dtype=float) - np.array(t_prev, dtype=float))
+    dt_s[dt_s <= 0] = np.nan  # no pose pair (loader.velocity_pose_pair): velocities unknown
     first, last = pose_m[prev_pose], pose_m[next_pose]
     v_ego_global = (last[:, :3, 3] - first[:, :3, 3]) / dt_s[:, None]
     v_cam_global = ((last @ cam_offset)[:, :3, 0] - (first @ cam_offset)[:, :3, 0]) / dt_s[:, None]
     v_ego = (global_from_ego[:, :3, :3].transpose(0, 2, 1) @ v_ego_global[..., None])[..., 0]
     if any(v is not None for v in can):
         v_ego = np.array([v_ego[b] if v is None else v for b, v in enumerate(can)]).reshape(-1, 3)
+    sources = tuple("poses" if v is None else "can_bus" for v in can)
     sweep_kf, sweep_index, sweep_tokens, sweep_calib, sweep_pose = (list(c) for c in zip(*sweeps)) if sweeps else [[]] * 5
     global_from_radar = pose_m[sweep_pose] @ calib_m[sweep_calib]
     sweep_kf = np.array(sweep_kf, dtype=np.int64)
@@ -369,6 +367,7 @@ def _assemble(nusc, kf, sweeps, decoded, anns, index, pose_list, calib_list) -> 
         camera_position_global_m=(global_from_ego @ cam_offset)[:, :3, 0],
         camera_velocity_global_mps=v_cam_global,
         ego_velocity_ego_mps=v_ego,
+        ego_velocity_source=sources,
         sweep_tokens=tuple(sweep_tokens),
         sweep_keyframe=sweep_kf,
         sweep_index=np.array(sweep_index, dtype=np.int64),

@@ -24,13 +24,27 @@ from star_vlm.projection import interpolate_rigid, perturb_extrinsic
 
 
 class SampleError(StarVLMError):
-    """One sample cannot be used; the message names the file or field. The run skips it and counts it."""
+    """One sample cannot be used; the message names the file or field. The run skips it and counts it.
+
+    `file`: the file at fault (an image, a pcd, a table), also the first word of the message."""
+
+    def __init__(self, message: str, file: str | Path = ""):
+        super().__init__(message)
+        self.file = str(file)
 
 
 @dataclass(frozen=True)
 class SkippedSample:
     sample_token: str
     reason: str
+    file: str = ""  # the file at fault ('' where the reason names a table record instead)
+
+    @staticmethod
+    def of(sample_token: str, exc: SampleError) -> "SkippedSample":
+        return SkippedSample(sample_token, str(exc), exc.file)
+
+    def as_dict(self) -> dict[str, str]:
+        return {"sample_token": self.sample_token, "file": self.file, "reason": self.reason}
 
 
 def ordered_samples(nusc: NuScenes) -> list[tuple[dict, dict]]:
@@ -53,14 +67,18 @@ def camera_frame(nusc: NuScenes, token: str) -> CameraFrame:
     sd = get_record(nusc, "sample_data", token, "a camera chain")
     path = Path(nusc.dataroot) / sd["filename"]
     if not path.is_file():
-        raise SampleError(f"{path}: camera image not found (sample_data {token})")
+        raise SampleError(f"{path}: camera image not found (sample_data {token})", path)
     cs = _calibration(nusc, sd)
     intrinsic = np.asarray(cs.get("camera_intrinsic") or [], dtype=float)
     if intrinsic.shape != (3, 3) or not np.isfinite(intrinsic).all() or intrinsic[0, 0] <= 0:
-        raise SampleError(f"calibrated_sensor {cs['token']}: field 'camera_intrinsic' is not a valid 3x3 matrix")
+        table = Path(nusc.dataroot) / nusc.version / "calibrated_sensor.json"
+        raise SampleError(f"{table}: calibrated_sensor {cs['token']}: field 'camera_intrinsic' is not a valid 3x3 "
+                          f"matrix", table)
     width, height = int(sd.get("width") or 0), int(sd.get("height") or 0)
     if width <= 0 or height <= 0:
-        raise SampleError(f"sample_data {token}: fields 'width'/'height' must be positive, got {width}x{height}")
+        table = Path(nusc.dataroot) / nusc.version / "sample_data.json"
+        raise SampleError(f"{table}: sample_data {token}: fields 'width'/'height' must be positive, got "
+                          f"{width}x{height}", table)
     return CameraFrame(token, str(path), int(sd["timestamp"]), width, height, intrinsic,
                        transform_matrix(cs["translation"], cs["rotation"]), _pose(nusc, sd))
 
@@ -79,8 +97,9 @@ def temporal_tokens(nusc: NuScenes, camera_token: str, count: int, stride: int, 
             tokens.append(current)
             continue
         if at_scene_start == "skip":
-            raise SampleError(f"sample_data {camera_token}: only {len(tokens)} of {count} camera frames before the "
-                              f"keyframe at stride {stride} (frames.at_scene_start=skip)")
+            table = Path(nusc.dataroot) / nusc.version / "sample_data.json"
+            raise SampleError(f"{table}: sample_data {camera_token}: only {len(tokens)} of {count} camera frames "
+                              f"before the keyframe at stride {stride} (frames.at_scene_start=skip)", table)
         tokens.extend([tokens[-1]] * (count - len(tokens)))
     return tokens[::-1]
 
@@ -94,7 +113,7 @@ def radar_sweeps(nusc: NuScenes, radar_token: str, cfg: BenchConfig) -> tuple[Ra
         try:
             points, rows = read_radar_pcd(path, cfg.radar.filter)
         except StarVLMError as exc:
-            raise SampleError(str(exc)) from None
+            raise SampleError(str(exc), path) from None
         cs = _calibration(nusc, sd)
         ego_from_radar, global_from_ego = transform_matrix(cs["translation"], cs["rotation"]), _pose(nusc, sd)
         if cfg.perturbation.active:
@@ -144,23 +163,38 @@ def annotations(nusc: NuScenes, sample: dict, cfg: BenchConfig) -> Annotations:
     )
 
 
-def pose_velocities(nusc: NuScenes, camera: CameraFrame) -> tuple[np.ndarray, np.ndarray]:
+def velocity_pose_pair(nusc: NuScenes, sample: dict, camera_sd: dict) -> tuple[dict, dict] | None:
+    """The two sample_data whose ego poses are differenced for the ego velocity, or None if the sample has none.
+
+    The camera's prev and next (centred where both exist); where the camera has neither, or their timestamps do not
+    increase, the same rule on another channel of the sample (channels by name): every sample_data carries an ego
+    pose, so a camera record without neighbours does not cost the ego label while another channel has them.
+    """
+    others = sorted((ch, tok) for ch, tok in sample.get("data", {}).items() if tok != camera_sd["token"])
+    candidates = [camera_sd] + [get_record(nusc, "sample_data", tok, f"sample {sample['token']}") for _, tok in others]
+    for sd in candidates:
+        first = get_record(nusc, "sample_data", sd["prev"], "a prev link") if sd["prev"] else sd
+        last = get_record(nusc, "sample_data", sd["next"], "a next link") if sd["next"] else sd
+        if int(last["timestamp"]) > int(first["timestamp"]):
+            return first, last
+    return None
+
+
+def pose_velocities(nusc: NuScenes, sample: dict, camera: CameraFrame) -> tuple[np.ndarray, np.ndarray]:
     """(ego-origin velocity in the ego frame, camera-origin velocity in the global frame) at the camera time, m/s.
 
-    Finite differences of the ego poses of the camera's prev and next sample_data (centred where both exist).
+    Finite differences of the ego poses of `velocity_pose_pair`; NaN vectors where the sample has no pair (the
+    ego question and the anno radial velocities then have no label; motion and radar labels do not need it).
     """
     sd = get_record(nusc, "sample_data", camera.token, "the keyframe")
-    if not sd["prev"] and not sd["next"]:
-        raise SampleError(f"sample_data {camera.token}: no prev/next camera frame to difference ego poses")
-    here = (camera.timestamp_us, camera.global_from_ego)
-    first = camera_frame_pose(nusc, sd["prev"]) if sd["prev"] else here
-    last = camera_frame_pose(nusc, sd["next"]) if sd["next"] else here
-    dt_s = 1e-6 * (last[0] - first[0])
-    if dt_s <= 0:
-        raise SampleError(f"sample_data {camera.token}: neighbouring camera timestamps do not increase")
+    pair = velocity_pose_pair(nusc, sample, sd)
+    if pair is None:
+        return np.full(3, np.nan), np.full(3, np.nan)
+    (t_first, first), (t_last, last) = (camera_frame_pose(nusc, p["token"]) for p in pair)
+    dt_s = 1e-6 * (t_last - t_first)
     cam_offset = np.append(camera.ego_from_camera[:3, 3], 1.0)
-    v_ego_global = (last[1][:3, 3] - first[1][:3, 3]) / dt_s
-    v_cam_global = ((last[1] @ cam_offset)[:3] - (first[1] @ cam_offset)[:3]) / dt_s
+    v_ego_global = (last[:3, 3] - first[:3, 3]) / dt_s
+    v_cam_global = ((last @ cam_offset)[:3] - (first @ cam_offset)[:3]) / dt_s
     return camera.global_from_ego[:3, :3].T @ v_ego_global, v_cam_global
 
 
@@ -185,7 +219,8 @@ def ego_velocity(nusc: NuScenes, scene_name: str, camera: CameraFrame, from_pose
         if vel is not None:
             return vel, "can_bus"
     if source == "can_bus":
-        raise SampleError(f"{path}: no CAN bus pose message near camera time {camera.timestamp_us} (ego.source=can_bus)")
+        raise SampleError(f"{path}: no CAN bus pose message near camera time {camera.timestamp_us} (ego.source=can_bus)",
+                          path)
     return from_poses, "poses"
 
 
@@ -193,13 +228,13 @@ def load_keyframe(nusc: NuScenes, scene: dict, sample: dict, cfg: BenchConfig) -
     """The KeyframeRecord of one sample; SampleError if it cannot be used."""
     for channel in (cfg.projection.camera_channel, cfg.radar.channel):
         if channel not in sample["data"]:
-            raise SampleError(f"{Path(nusc.dataroot) / nusc.version / 'sample.json'}: sample {sample['token']} has no "
-                              f"'{channel}' in field 'data'")
+            table = Path(nusc.dataroot) / nusc.version / "sample.json"
+            raise SampleError(f"{table}: sample {sample['token']} has no '{channel}' in field 'data'", table)
     cam_token = sample["data"][cfg.projection.camera_channel]
     camera = camera_frame(nusc, cam_token)
     tokens = temporal_tokens(nusc, cam_token, cfg.frames.count, cfg.frames.stride, cfg.frames.at_scene_start)
     frames = tuple(camera if t == cam_token else camera_frame(nusc, t) for t in tokens)
-    v_ego_poses, v_cam_global = pose_velocities(nusc, camera)
+    v_ego_poses, v_cam_global = pose_velocities(nusc, sample, camera)
     v_ego, source = ego_velocity(nusc, scene["name"], camera, v_ego_poses, cfg.ego.source)
     return KeyframeRecord(
         scene_token=scene["token"], scene_name=scene["name"], sample_token=sample["token"],
@@ -216,4 +251,4 @@ def iter_keyframes(nusc: NuScenes, cfg: BenchConfig) -> Iterator[KeyframeRecord 
         try:
             yield load_keyframe(nusc, scene, sample, cfg)
         except SampleError as exc:
-            yield SkippedSample(sample["token"], str(exc))
+            yield SkippedSample.of(sample["token"], exc)

@@ -34,10 +34,30 @@ def open_nuscenes(dataroot: str | Path, version: str) -> NuScenes:
     try:
         with contextlib.redirect_stdout(io.StringIO()):
             return NuScenes(version=version, dataroot=str(root), verbose=False)
-    except json.JSONDecodeError as exc:
-        raise StarVLMError(f"{table_root}: a table is not valid JSON: {exc}") from None
-    except (KeyError, AssertionError, TypeError) as exc:
+    except (json.JSONDecodeError, UnicodeDecodeError, KeyError, AssertionError, TypeError) as exc:
+        bad = _malformed_table(table_root)
+        if bad:
+            raise StarVLMError(bad) from None
         raise StarVLMError(f"{table_root}: tables are inconsistent (devkit: {type(exc).__name__}: {exc})") from None
+
+
+def _malformed_table(table_root: Path) -> str | None:
+    """The first table file that is not a JSON list of objects with a 'token', as a message naming it (only called
+    once the devkit has failed, so the tables are parsed a second time only on bad input)."""
+    for table in TABLES:
+        path = table_root / f"{table}.json"
+        try:
+            rows = json.loads(path.read_text(encoding="utf-8"))
+        except json.JSONDecodeError as exc:
+            return f"{path}: table '{table}' is not valid JSON ({exc})"
+        except UnicodeDecodeError:
+            return f"{path}: table '{table}' is not UTF-8 text"
+        if not isinstance(rows, list):
+            return f"{path}: table '{table}' must be a JSON list of records, got a {type(rows).__name__}"
+        bad = next((i for i, r in enumerate(rows) if not isinstance(r, dict) or "token" not in r), None)
+        if bad is not None:
+            return f"{path}: table '{table}' record {bad} is not an object with a 'token'"
+    return None
 
 
 def transform_matrix(translation: list[float], rotation_wxyz: list[float]) -> np.ndarray:

@@ -1,4 +1,5 @@
-"""STAR-Bench metrics: motion accuracy, velocity MAE (m/s), na_rate and counts, per source and by range / |v| bins.
+"""STAR-Bench metrics: motion accuracy and balanced accuracy (mean recall of 'moving' and 'static'), velocity MAE
+(m/s) and Spearman rank correlation with the reference, na_rate and counts, per source and by range / |v| bins.
 
 Rules: an unparseable answer is wrong for accuracy, left out of the MAE, and counted in `na_rate`; a MAE with no
 parsed answer is None (a table's "N/A"). The same metrics are computed against the record labels and, when a
@@ -38,8 +39,9 @@ def _motion_metrics(truth: list[str], pred: list[str | None]) -> dict[str, Any]:
     t = np.array(truth, dtype=object)
     p = np.array(pred, dtype=object)
     parsed = p != None  # noqa: E711  (elementwise test on an object array)
+    recalls = [float((p[t == c] == c).mean()) for c in ("moving", "static") if (t == c).any()]
     return {"n": len(t), "n_parsed": int(parsed.sum()), "accuracy": float((p == t).mean()),
-            "na_rate": float(1.0 - parsed.mean()),
+            "balanced_accuracy": float(np.mean(recalls)), "na_rate": float(1.0 - parsed.mean()),
             "n_moving": int((t == "moving").sum()), "n_static": int((t == "static").sum())}
 
 
@@ -51,12 +53,32 @@ def _velocity_metrics(truth: list[float], pred: list[float | None], distance_m: 
     err = np.abs(np.where(parsed, p, 0.0) - t)
     out: dict[str, Any] = {"n": len(t), "n_parsed": int(parsed.sum()),
                            "mae_mps": float(err[parsed].mean()) if parsed.any() else None,
-                           "na_rate": float(1.0 - parsed.mean())}
+                           "spearman": spearman(t[parsed], p[parsed]), "na_rate": float(1.0 - parsed.mean())}
     if bins:
         d = np.array([np.nan if v is None else v for v in distance_m], dtype=float)
         out["by_range_m"] = _mae_by_bin(d, err, parsed, RANGE_BINS_M)
         out["by_abs_v_mps"] = _mae_by_bin(np.abs(t), err, parsed, SPEED_BINS_MPS)
     return out
+
+
+def _ranks(x: np.ndarray) -> np.ndarray:
+    """Ranks 0..n-1 with ties given their mean rank."""
+    order = np.argsort(x, kind="stable")
+    ranks = np.empty(len(x), float)
+    ranks[order] = np.arange(len(x))
+    _, inverse, counts = np.unique(x, return_inverse=True, return_counts=True)
+    sums = np.bincount(inverse, weights=ranks)
+    return (sums / counts)[inverse]
+
+
+def spearman(a: np.ndarray, b: np.ndarray) -> float | None:
+    """Spearman rank correlation of two (N,) arrays; None with fewer than 3 pairs or a constant side."""
+    if len(a) < 3:
+        return None
+    ra, rb = _ranks(np.asarray(a, float)), _ranks(np.asarray(b, float))
+    if ra.std() == 0 or rb.std() == 0:
+        return None
+    return float(np.corrcoef(ra, rb)[0, 1])
 
 
 def _group_metrics(items: list[tuple[QARecord, str | float, str | float | None]]) -> dict[str, Any]:

@@ -27,8 +27,8 @@ from typing import Any
 
 import numpy as np
 
-import star_vlm
 from star_vlm.errors import StarVLMError
+from star_vlm.provenance import provenance
 from star_vlm.jsonio import read_json, write_json, write_jsonl
 from star_vlm.evaluate.tadbench import MOTION_PHRASES
 
@@ -281,9 +281,8 @@ def tad_records_from_dataset(dataroot: str | Path, version: str = "v1.0-sim", *,
                                  tuple(str((Path(dataroot) / sd["filename"]).resolve()) for sd in chain),
                                  tuple(int(sd["timestamp"]) for sd in chain), verdict))
     counts = Counter(s.verdict.phrase for s in samples)
-    summary = {"schema_version": star_vlm.SCHEMA_VERSION, "star_vlm_version": star_vlm.__version__,
-               "dataroot": str(Path(dataroot).resolve()), "version": version,
-               "config": {"frames": frames, "window_s": window_s, "seed": seed, "thresholds": asdict(thresholds)},
+    summary = {**provenance(Path(dataroot).resolve(), version,
+                            {"frames": frames, "window_s": window_s, "seed": seed, "thresholds": asdict(thresholds)}),
                "keyframes": len(samples) + sum(skipped.values()), "records_per_file": len(samples),
                "phrase_counts": {p: counts.get(p, 0) for p in MOTION_PHRASES},
                "skipped": sum(skipped.values()), "skipped_by_reason": dict(sorted(skipped.items()))}

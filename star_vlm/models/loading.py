@@ -9,7 +9,7 @@ from transformers import Qwen2_5_VLForConditionalGeneration, Qwen3VLForCondition
 
 from star_vlm.errors import StarVLMError
 from star_vlm.jsonio import write_json
-from star_vlm.models.processor import load_processor
+from star_vlm.models.processor import load_processor, save_processor
 from typedyaml import StrictModel
 
 MODEL_CLASS_BY_TYPE = {"qwen3_vl": Qwen3VLForConditionalGeneration,
@@ -48,6 +48,12 @@ def default_dtype(device: torch.device) -> torch.dtype:
     return torch.float32
 
 
+def set_determinism(threads: int = 2) -> None:
+    """Same config + seed = same result: a fixed intra-op thread count and torch's deterministic kernels."""
+    torch.set_num_threads(threads)
+    torch.use_deterministic_algorithms(True, warn_only=True)
+
+
 def add_lora(model, lora: LoraSettings):
     """Wrap `model` with trainable LoRA adapters; only the adapters require gradients."""
     from peft import LoraConfig, get_peft_model
@@ -79,6 +85,6 @@ def save_model(model, processor, out_dir: str | Path, meta: dict) -> Path:
     if hasattr(model, "merge_and_unload"):
         model = model.merge_and_unload()
     model.save_pretrained(out)
-    processor.save_pretrained(out)
+    save_processor(processor, out)
     write_json(out / "star_vlm_meta.json", meta)
     return out

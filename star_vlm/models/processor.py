@@ -1,8 +1,9 @@
 """Qwen-VL processors that need no torchvision: the PIL image processor, the tokenizer and the chat template only.
 
 The stock Qwen processors also build a video processor, which needs torchvision (never installed beside CPU
-torch). Frames therefore go in as several images. The subclasses are registered with AutoProcessor only when
-torchvision is absent, so a machine that has it keeps the stock classes.
+torch). Frames therefore go in as several images. The classes live in `hf_processing` (transformers-only code that
+is saved beside every checkpoint); they are registered with AutoProcessor here only when torchvision is absent, so a
+machine that has it keeps the stock classes.
 """
 from __future__ import annotations
 
@@ -11,33 +12,15 @@ from pathlib import Path
 
 from transformers import AutoProcessor, AutoTokenizer
 from transformers.models.qwen2_5_vl.configuration_qwen2_5_vl import Qwen2_5_VLConfig
-from transformers.models.qwen2_5_vl.processing_qwen2_5_vl import Qwen2_5_VLProcessor
 from transformers.models.qwen2_vl.image_processing_pil_qwen2_vl import Qwen2VLImageProcessorPil
 from transformers.models.qwen3_vl.configuration_qwen3_vl import Qwen3VLConfig
-from transformers.models.qwen3_vl.processing_qwen3_vl import Qwen3VLProcessor
 from transformers.utils import is_torchvision_available
 
 from star_vlm.errors import StarVLMError
+from star_vlm.models.hf_processing import StarQwen25VLProcessor, StarQwen3VLProcessor
 
+REMOTE_CODE_FILE = "processing_star_vlm.py"  # hf_processing.py as saved beside a checkpoint
 TRL_CHAT_TEMPLATE = "qwen3_vl.jinja"  # TRL ships the real Qwen3-VL chat template under trl/chat_templates/
-
-
-class StarQwen3VLProcessor(Qwen3VLProcessor):
-    """Qwen3-VL processor without the video processor."""
-
-    def __init__(self, image_processor=None, tokenizer=None, chat_template=None, **kwargs):
-        super().__init__(image_processor=image_processor, tokenizer=tokenizer, video_processor=None,
-                         chat_template=chat_template, **kwargs)
-
-
-class StarQwen25VLProcessor(Qwen2_5_VLProcessor):
-    """Qwen2.5-VL processor without the video processor."""
-
-    def __init__(self, image_processor=None, tokenizer=None, chat_template=None, **kwargs):
-        super().__init__(image_processor=image_processor, tokenizer=tokenizer, video_processor=None,
-                         chat_template=chat_template, **kwargs)
-
-
 PROCESSOR_BY_MODEL_TYPE = {"qwen3_vl": StarQwen3VLProcessor, "qwen2_5_vl": StarQwen25VLProcessor}
 
 if not is_torchvision_available():
@@ -77,6 +60,23 @@ def load_processor(path: str | Path, model_type: str):
         raise StarVLMError(f"{path}: cannot load the image processor / tokenizer: {exc}") from None
     return PROCESSOR_BY_MODEL_TYPE[model_type](image_processor=image_processor, tokenizer=tokenizer,
                                                chat_template=_chat_template(path, tokenizer))
+
+
+def save_processor(processor, out_dir: str | Path) -> None:
+    """save_pretrained, plus the processor code beside it and an `auto_map` entry naming it, so that
+    `AutoProcessor.from_pretrained(out_dir, trust_remote_code=True)` works without star_vlm and without torchvision."""
+    import shutil
+
+    from star_vlm.jsonio import write_json
+    from star_vlm.models import hf_processing
+
+    out = Path(out_dir)
+    processor.save_pretrained(out)
+    shutil.copyfile(hf_processing.__file__, out / REMOTE_CODE_FILE)
+    config_path = out / "processor_config.json"
+    config = json.loads(config_path.read_text(encoding="utf-8"))
+    config["auto_map"] = {"AutoProcessor": f"{Path(REMOTE_CODE_FILE).stem}.{type(processor).__name__}"}
+    write_json(config_path, config)
 
 
 def set_pixel_budget(processor, min_pixels: int, max_pixels: int) -> None:

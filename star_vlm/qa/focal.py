@@ -52,7 +52,7 @@ def working_intrinsic(intrinsic: np.ndarray, scale: float) -> np.ndarray:
     return out
 
 
-def resize_to_working(image: np.ndarray, fmap: FocalMap) -> np.ndarray:
-    """Resize an (H, W, 3) image to the working resolution (area filter when shrinking)."""
-    interpolation = cv2.INTER_AREA if fmap.scale < 1 else cv2.INTER_LINEAR
+def resize_to_working(image: np.ndarray, fmap: FocalMap, shrink_filter: str = "linear") -> np.ndarray:
+    """Resize an (H, W, 3) image to the working resolution (bilinear; `shrink_filter` "area" when shrinking)."""
+    interpolation = cv2.INTER_AREA if fmap.scale < 1 and shrink_filter == "area" else cv2.INTER_LINEAR
     return cv2.resize(image, None, fx=fmap.scale, fy=fmap.scale, interpolation=interpolation)

@@ -1,7 +1,8 @@
-"""QA records of docs/QA_FORMAT.md for one keyframe, and the atomic JSONL writer of the three files.
+"""QA records of docs/QA_FORMAT.md for one keyframe of a `PipelineRun`, and the atomic JSONL writer.
 
-Temporal input: the record's `images` are the K frames of `KeyframeRecord.frames` (oldest first); only the last,
-the keyframe, carries the marker, one marked copy per queried point (shared by its motion and velocity questions).
+Temporal input: the record's `images` are the K frames of `KeyframeMeta.frames` (oldest first); only the last,
+the keyframe, carries the marker, one marked image per queried point (shared by its motion and velocity questions;
+a file only with `--materialize`, see star_vlm.qa.frames).
 """
 from __future__ import annotations
 
@@ -12,9 +13,9 @@ from pathlib import Path
 import numpy as np
 
 from star_vlm.config import BenchConfig
-from star_vlm.data.records import KeyframeRecord
 from star_vlm.labels import MOVING, UNKNOWN
 from star_vlm.pipeline import AnnoQueries, RadarQueries
+from star_vlm.pipeline_run import KeyframeMeta
 from star_vlm.qa.focal import working_intrinsic, working_pixels
 from star_vlm.qa.images import ImageStore
 from star_vlm.qa.schema import QARecord
@@ -26,7 +27,7 @@ QA_FILES = {"radar": "qa_radar.jsonl", "anno": "qa_anno.jsonl", "ego": "qa_ego.j
 class KeyframeQA:
     """Builds the records of one keyframe; `make` fills in the fields every record shares."""
 
-    def __init__(self, record: KeyframeRecord, split: str, cfg: BenchConfig, images: ImageStore):
+    def __init__(self, record: KeyframeMeta, split: str, cfg: BenchConfig, images: ImageStore):
         self.record, self.split, self.cfg, self.images = record, split, cfg, images
         self.fmap = images.focal(record.camera)
         self.history = tuple(images.plain(f) for f in record.frames[:-1])
@@ -43,17 +44,18 @@ class KeyframeQA:
              distance_m: float | None, keyframe_image: str, radar_token: str = "", point_index: int = -1,
              instance_token: str = "") -> QARecord:
         images = self.history + (keyframe_image,)
-        root = self.images.out_dir
+        root = os.path.abspath(self.images.out_dir)
         r = self.record
         return QARecord(
             id=rid, task=task, source=source, split=self.split, label=label,
             question="<image>" * len(images) + question(task, pixel, self.cfg.prompt.pixel_reference),
-            answer=answer(task, label), images=tuple(str(root / p) for p in images), pixel=pixel,
+            answer=answer(task, label), images=tuple(f"{root}/{p}" for p in images), pixel=pixel,
             distance_m=None if distance_m is None else round(float(distance_m), 3),
             scene_token=r.scene_token, sample_token=r.sample_token, camera_token=r.camera.token,
             radar_token=radar_token, point_index=point_index, instance_token=instance_token,
             scene_name=r.scene_name, focal_scale=self.fmap.scale, intrinsic_px=self.intrinsic_px,
-            frame_timestamps_us=self.frame_timestamps_us, clean_image=str(root / self.images.plain(self.record.camera)),
+            frame_timestamps_us=self.frame_timestamps_us, clean_image=f"{root}/{self.images.plain(self.record.camera)}",
+            marker=None if keyframe_image.startswith("images/frames/") else self.cfg.marker,
         )
 
     def radar(self, q: RadarQueries, counts: Counter) -> list[QARecord]:
@@ -64,7 +66,7 @@ class KeyframeQA:
         pixels = working_pixels(q.projected.uv_px[idx], self.fmap)
         out = []
         for k, i in enumerate(idx):  # one record per kept point and task: the output itself, not a hot loop
-            sweep = self.record.sweeps[int(q.projected.sweep_index[i])]
+            sweep_token = self.record.sweep_tokens[int(q.projected.sweep_index[i])]
             row = int(q.projected.pcd_row[i])
             pixel = (int(pixels[k, 0]), int(pixels[k, 1]))
             motion = int(q.labels.motion[i])
@@ -72,18 +74,17 @@ class KeyframeQA:
             counts["radar_motion_unknown_dyn_prop"] += int("motion" in tasks and motion == UNKNOWN)
             if not wanted:
                 continue
-            image = self._keyframe_image(pixel, f"radar_{sweep.token}_{row}")
+            image = self._keyframe_image(pixel, f"radar_{sweep_token}_{row}")
             for task in wanted:
                 label = ("moving" if motion == MOVING else "static") if task == "motion" else \
                     round_velocity(q.labels.radial_velocity_mps[i])
-                out.append(self.make(f"radar/{self.record.sample_token}/{sweep.token}/{row}/{task}", task, "radar",
-                                     label, pixel, q.labels.distance_m[i], image, radar_token=sweep.token,
+                out.append(self.make(f"radar/{self.record.sample_token}/{sweep_token}/{row}/{task}", task, "radar",
+                                     label, pixel, q.labels.distance_m[i], image, radar_token=sweep_token,
                                      point_index=row))
         return out
 
     def anno(self, q: AnnoQueries, counts: Counter) -> list[QARecord]:
         tasks = [t for t in ("motion", "radial_velocity") if t in self.cfg.prompt.tasks]
-        ann = self.record.annotations
         counts["anno_boxes"] += len(q.selected)
         counts["anno_boxes_not_in_view"] += int((~q.box_valid).sum())
         counts["anno_boxes_iou_dropped"] += int((q.box_valid & ~q.iou_kept).sum())
@@ -99,7 +100,7 @@ class KeyframeQA:
             counts["anno_velocity_unknown"] += int("radial_velocity" in tasks and not np.isfinite(radial))
             if not wanted:
                 continue
-            inst = ann.instance_tokens[i]
+            inst = self.record.instance_tokens[i]
             image = self._keyframe_image(pixel, f"anno_{inst}")
             for task in wanted:
                 label = ("moving" if motion == MOVING else "static") if task == "motion" else round_velocity(radial)
@@ -107,8 +108,11 @@ class KeyframeQA:
                                      q.distance_m[i], image, instance_token=inst))
         return out
 
-    def ego(self, speed_mps: float) -> list[QARecord]:
+    def ego(self, speed_mps: float, counts: Counter) -> list[QARecord]:
         if "ego_velocity" not in self.cfg.prompt.tasks:
+            return []
+        if not np.isfinite(speed_mps):
+            counts["ego_velocity_unknown"] += 1
             return []
         return [self.make(f"ego/{self.record.sample_token}/ego_velocity", "ego_velocity", "ego",
                           round_velocity(speed_mps), None, None, self.images.plain(self.record.camera))]
@@ -123,10 +127,9 @@ class JsonlWriter:
         self._files = {src: open(self.out_dir / (name + ".tmp"), "w", encoding="utf-8") for src, name in QA_FILES.items()}
         self.counts: Counter = Counter()
 
-    def write(self, records: list[QARecord]) -> None:
-        for rec in records:
-            self._files[rec.source].write(rec.to_json(self.out_dir) + "\n")
-            self.counts[f"{rec.source}/{rec.task}/{rec.split}"] += 1
+    def write_text(self, source: str, text: str) -> None:
+        """Append JSONL text (whole lines) to the file of `source`."""
+        self._files[source].write(text)
 
     def commit(self) -> None:
         for src, handle in self._files.items():

@@ -11,17 +11,30 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from star_vlm.config import MarkerSection
 from star_vlm.errors import StarVLMError
 
 TASKS = ("motion", "radial_velocity", "ego_velocity")
 SOURCES = ("radar", "anno", "ego")
 IMAGE_PLACEHOLDER = "<image>"
 REQUIRED_FIELDS = ("id", "task", "source", "split", "label", "messages", "images", "pixel", "distance_m")
+MARKER_KEYS = ("length_px", "head_px", "thickness_px", "color_rgb")
+
+
+def label_text(task: str, label: str | float) -> str:
+    """The label as the answer writes it: the motion word, or the velocity with two decimals (no -0.00)."""
+    if task == "motion":
+        return str(label)
+    rounded = round(float(label), 2)
+    return f"{0.0 if rounded == 0 else rounded:.2f}"
 
 
 @dataclass(frozen=True)
 class QARecord:
-    """One question-answer pair; `label` is the radar / anno / ego label ('moving' / 'static' or m/s)."""
+    """One question-answer pair; `label` is the radar / anno / ego label ('moving' / 'static' or m/s).
+
+    On disk `label` is always the answer's string and `label_value` the number (null for motion), so that every
+    column has one type; in memory `label` is the word or the float."""
 
     id: str
     task: str
@@ -44,6 +57,7 @@ class QARecord:
     intrinsic_px: tuple[float, float, float, float] | None = None  # fx, fy, cx, cy at the working resolution
     frame_timestamps_us: tuple[int, ...] = ()  # one per image
     clean_image: str = ""  # absolute path of the unmarked keyframe ('' if the file does not say)
+    marker: MarkerSection | None = None  # the arrow of images[-1], drawn on clean_image at pixel (None: unmarked)
 
     @property
     def messages(self) -> list[dict[str, str]]:
@@ -51,11 +65,15 @@ class QARecord:
 
     def to_json(self, base_dir: str | Path) -> str:
         """One JSONL line, image paths relative to `base_dir` (the directory of the JSONL file)."""
-        def rel(path: str) -> str:
-            return os.path.relpath(path, base_dir)
+        prefix = os.path.join(os.path.abspath(base_dir), "")
+
+        def rel(path: str) -> str:  # the bench's own paths lie under base_dir: no relpath walk per path
+            return path[len(prefix):] if path.startswith(prefix) and ".." not in path else os.path.relpath(path, base_dir)
 
         data: dict[str, Any] = {
-            "id": self.id, "task": self.task, "source": self.source, "split": self.split, "label": self.label,
+            "id": self.id, "task": self.task, "source": self.source, "split": self.split,
+            "label": label_text(self.task, self.label),
+            "label_value": None if self.task == "motion" else float(self.label),
             "messages": self.messages, "images": [rel(p) for p in self.images],
             "pixel": list(self.pixel) if self.pixel is not None else None, "distance_m": self.distance_m,
             "scene_token": self.scene_token, "scene_name": self.scene_name, "sample_token": self.sample_token,
@@ -64,6 +82,7 @@ class QARecord:
             "intrinsic_px": list(self.intrinsic_px) if self.intrinsic_px is not None else None,
             "frame_timestamps_us": list(self.frame_timestamps_us),
             "clean_image": rel(self.clean_image) if self.clean_image else "",
+            "marker": None if self.marker is None else self.marker.model_dump(mode="json"),
         }
         return json.dumps(data, sort_keys=True, ensure_ascii=False)
 
@@ -85,8 +104,8 @@ class QARecord:
             raise fail(f"field 'source' is {source!r}; valid: {', '.join(SOURCES)}")
         if task == "motion" and label not in ("moving", "static"):
             raise fail(f"field 'label' is {label!r}; a motion label is 'moving' or 'static'")
-        if task != "motion" and (isinstance(label, bool) or not isinstance(label, (int, float))):
-            raise fail(f"field 'label' is {label!r}; a velocity label is a number (m/s)")
+        if task != "motion":
+            label = _velocity_label(obj, fail)
         messages = obj["messages"]
         roles = [m.get("role") if isinstance(m, dict) else None for m in messages] if isinstance(messages, list) else None
         if roles != ["user", "assistant"] or not all(isinstance(m.get("content"), str) for m in messages):
@@ -102,7 +121,7 @@ class QARecord:
         pixel, distance = obj["pixel"], obj["distance_m"]
         return QARecord(
             id=str(obj["id"]), task=task, source=source, split=str(obj["split"]),
-            label=label if task == "motion" else float(label), question=question, answer=messages[1]["content"],
+            label=label, question=question, answer=messages[1]["content"],
             images=tuple(str((base / p).resolve()) for p in images),
             pixel=None if pixel is None else (int(pixel[0]), int(pixel[1])),
             distance_m=None if distance is None else float(distance),
@@ -114,4 +133,31 @@ class QARecord:
             intrinsic_px=tuple(float(v) for v in obj["intrinsic_px"]) if obj.get("intrinsic_px") else None,
             frame_timestamps_us=tuple(int(t) for t in obj.get("frame_timestamps_us", ())),
             clean_image=str((base / obj["clean_image"]).resolve()) if obj.get("clean_image") else "",
+            marker=_marker(obj.get("marker"), fail),
         )
+
+
+def _velocity_label(obj: dict, fail) -> float:
+    """m/s of a velocity record: `label_value` (with `label` its two-decimal string), or a numeric `label` (files
+    written before `label_value` existed)."""
+    label, value = obj["label"], obj.get("label_value")
+    if value is None:
+        if isinstance(label, bool) or not isinstance(label, (int, float)):
+            raise fail(f"field 'label_value' is missing or null; a velocity record needs it (m/s), got label {label!r}")
+        return float(label)
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise fail(f"field 'label_value' is {value!r}; a velocity label is a number (m/s)")
+    if isinstance(label, str) and label != label_text("radial_velocity", value):
+        raise fail(f"field 'label' is {label!r} but 'label_value' is {value!r}; label must be the two-decimal string")
+    return float(value)
+
+
+def _marker(value: Any, fail) -> MarkerSection | None:
+    if value is None:
+        return None
+    if not isinstance(value, dict) or set(value) != set(MARKER_KEYS):
+        raise fail(f"field 'marker' must be null or an object with keys {', '.join(MARKER_KEYS)}")
+    try:
+        return MarkerSection.model_validate(value)
+    except ValueError as exc:
+        raise fail(f"field 'marker': {str(exc).splitlines()[0]}") from None

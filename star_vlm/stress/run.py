@@ -14,9 +14,9 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-import star_vlm
 from star_vlm.errors import StarVLMError
 from star_vlm.jsonio import finite_or_none, write_json
+from star_vlm.provenance import provenance
 from star_vlm.stress.config import StressConfig
 from star_vlm.stress.parameters import SweepParameter
 
@@ -75,7 +75,7 @@ def run_point(task: PointTask) -> dict:
         cfg = load_bench_config(task.bench_config)
     else:
         cfg = load_bench_config(task.bench_config, [task.parameter.override(task.value)])
-    report = run_audit(task.dataroot, task.version, out / "audit", cfg)
+    report = run_audit(task.dataroot, task.version, out / "audit", cfg, overwrite=True)
     metrics = report["metrics"] | true_calibration_metrics(task.dataroot, task.version, cfg)
     row = {"index": task.index, "value": task.value, "dataroot": task.dataroot,
            "metrics": {name: metrics.get(name) for name, _ in POINT_METRICS}}
@@ -127,10 +127,9 @@ def run_stress(cfg: StressConfig, parameter: SweepParameter, out: str | Path, pr
             rows.append(future.result())
     rows.sort(key=lambda r: r["index"])
     result = finite_or_none({
-        "schema_version": star_vlm.SCHEMA_VERSION, "star_vlm_version": star_vlm.__version__,
+        **provenance(out / "data", version, cfg),  # dataroot: the generated scenes (one folder per data-side point)
         "parameter": {"name": parameter.name, "unit": parameter.unit, "side": parameter.side, "key": parameter.key,
                       "description": parameter.description},
-        "config": cfg.model_dump(mode="json"), "version": version,
         "metric_names": {name: label for name, label in POINT_METRICS},
         "points": rows,
     })

@@ -43,7 +43,7 @@ def test_audit_json_has_every_number_finite(report):
         assert metrics[key] is not None and math.isfinite(metrics[key]), (key, metrics[key])
     assert all(v is None or math.isfinite(v) for v in metrics.values())
     assert report["version"] == "v1.0-sim" and report["star_vlm_version"]
-    assert report["config"]["occlusion"]["radius_px"] == 30.0
+    assert report["config"]["filter"]["paper"]["radius_px"] == 30.0
 
 
 def test_filter_paper_point_is_in_the_sweep(report):
@@ -93,6 +93,33 @@ def test_truth_for_records_of_the_bench(sim_dataset, tmp_path):
         assert diffs[source], source
         assert np.median(diffs[source]) < median_mps and max(diffs[source]) < max_mps, (source, diffs[source])
     assert len(read_qa(tmp_path / "bench" / "qa_ego.jsonl")) == 2
+
+
+def test_every_registered_filter_is_scored_on_the_same_points(report):
+    from star_vlm.filters import FILTERS
+
+    m = report["metrics"]
+    assert report["filters_scored"] == list(FILTERS) and report["filter_name"] == "paper"
+    for name in FILTERS:
+        assert 0.0 <= m[f"filter.{name}.precision"] <= 1.0, name
+        assert m[f"filter.{name}.true_positive_count"] + m[f"filter.{name}.false_negative_count"] == \
+            m["filter.oracle.true_positive_count"], name  # the same visible points for every filter
+    for key in ("precision", "recall", "f1", "qa_records_not_visible_fraction"):
+        assert m[f"filter.configured.{key}"] == m[f"filter.paper.{key}"]
+    assert m["filter.none.recall"] == 1.0 and m["filter.oracle.f1"] == 1.0
+
+
+def test_audit_refuses_a_non_empty_out_without_overwrite(sim_dataset, audit_out, capsys):
+    before = (audit_out / "audit.json").stat().st_mtime_ns
+    assert main(["audit", str(sim_dataset), "--out", str(audit_out), "--filters", "paper"]) == 2
+    assert "not empty" in capsys.readouterr().err and (audit_out / "audit.json").stat().st_mtime_ns == before
+    assert main(["audit", str(sim_dataset), "--out", str(audit_out), "--filters", "paper,boxes", "--overwrite"]) == 0
+    assert json.loads((audit_out / "audit.json").read_text())["filters_scored"] == ["paper", "boxes"]
+
+
+def test_unknown_filter_in_the_list_exits_2(sim_dataset, tmp_path, capsys):
+    assert main(["audit", str(sim_dataset), "--out", str(tmp_path / "o"), "--filters", "paper,nearest3"]) == 2
+    assert "'nearest3' unknown; valid:" in capsys.readouterr().err
 
 
 def test_dataroot_without_truth_names_the_path(tmp_path):

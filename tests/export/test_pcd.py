@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import struct
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -35,16 +36,64 @@ def devkit_filters():
     RadarPointCloud.default_filters()
 
 
+REAL_RADAR_DIR = Path(__file__).resolve().parents[3] / "shared" / "reference" / "real-nuscenes" / "radar"
+REAL_FILES = sorted(REAL_RADAR_DIR.glob("*.pcd"))
+needs_real = pytest.mark.skipif(not REAL_FILES, reason=f"real nuScenes radar files not at {REAL_RADAR_DIR}")
+
+
+def _header_lines(data: bytes) -> list[bytes]:
+    return data.split(b"\n")[:11]
+
+
 def test_header_and_record_layout(tmp_path):
     pts = _points(3, np.random.default_rng(0))
     data = encode_pcd(pts)
-    lines = data.split(b"\n")
-    assert len(data) == len(b"\n".join(lines[:11])) + 1 + 3 * 43 + 1  # 11 header lines, 43-byte records, 1 byte
+    lines = _header_lines(data)
+    header_bytes = len(b"\n".join(lines)) + 1
+    assert len(data) == 4096 + 3 * 43  # the real files' size rule
     assert lines[1] == b"VERSION 0.7" and lines[10] == b"DATA binary"
     assert lines[6] == b"WIDTH 3" and lines[9] == b"POINTS 3"
-    body = data[len(b"\n".join(lines[:11])) + 1:]
+    body = data[header_bytes:]
     first = struct.unpack("<fffbhfffffbbbbbbbb", body[:43])
     assert first[0] == pytest.approx(float(pts["x"][0])) and first[4] == 0 and first[3] == 0
+    assert body[3 * 43:] == bytes(4096 - header_bytes)  # zero padding after the records
+
+
+@needs_real
+@pytest.mark.parametrize("n_points", [0, 1, 125])
+def test_sim_file_has_the_real_layout(n_points):
+    real = REAL_FILES[0].read_bytes()
+    real_lines = _header_lines(real)
+    real_n = int(real_lines[9].split()[1])
+    assert len(real) == 4096 + 43 * real_n  # the rule itself, on a real file
+    sim = encode_pcd(_points(n_points, np.random.default_rng(3)))
+    sim_n = max(n_points, 1)  # an empty sweep is one NaN point, as in real files
+    assert len(sim) == 4096 + 43 * sim_n
+    sim_lines = _header_lines(sim)
+    for k, (a, b) in enumerate(zip(sim_lines, real_lines, strict=True)):
+        if k in (6, 9):  # WIDTH, POINTS: the counts
+            assert a.split()[0] == b.split()[0] and int(a.split()[1]) == sim_n
+        else:
+            assert a == b
+    header = len(b"\n".join(sim_lines)) + 1
+    assert sim[header + 43 * sim_n:] == bytes(len(sim) - header - 43 * sim_n)
+
+
+@needs_real
+@pytest.mark.parametrize("path", REAL_FILES, ids=lambda p: p.name.split("__")[1])
+def test_real_files_read_identically_by_project_and_devkit(path, devkit_filters):
+    from star_vlm.data.pcd import read_radar_pcd
+
+    devkit_filters.disable_filters()
+    cloud = RadarPointCloud.from_file(str(path)).points  # (18, N) float64
+    ours, rows = read_radar_pcd(path, "all")
+    assert cloud.shape[1] > 0
+    np.testing.assert_array_equal(ours, cloud.T)
+    np.testing.assert_array_equal(rows, np.arange(cloud.shape[1]))
+    # the raw count from the file size equals what both readers decoded
+    assert (path.stat().st_size - 4096) / 43 == cloud.shape[1]
+    devkit_filters.default_filters()
+    np.testing.assert_array_equal(read_radar_pcd(path, "default")[0], RadarPointCloud.from_file(str(path)).points.T)
 
 
 def test_round_trip_without_filters(tmp_path, devkit_filters):

@@ -9,6 +9,7 @@ from star_vlm.evaluate.records import read_qa
 from star_vlm.evaluate.synthetic import write_synthetic_qa
 from star_vlm.models import TinyModelConfig, build_tiny, load_model, save_model
 from star_vlm.models.inputs import IGNORE_INDEX, train_batch
+from star_vlm.models.visual import VisualEncoder, VisualOptions
 
 SMALL = TinyModelConfig(vocab_size=400, hidden_size=64, intermediate_size=128, num_hidden_layers=2,
                         num_attention_heads=4, num_key_value_heads=2, head_dim=16, vision_depth=1,
@@ -27,7 +28,7 @@ def tiny(records):
 
 def test_answer_mask_is_answer_plus_end_token(tiny, records):
     model, processor = tiny
-    batch = train_batch(processor, records[:3], max_frames=2, max_pixels=64 * 64)
+    batch = train_batch(VisualEncoder(processor, VisualOptions(2, 64 * 64)), records[:3])
     for row, rec in enumerate(records[:3]):
         kept = batch["labels"][row][batch["labels"][row] != IGNORE_INDEX]
         assert processor.tokenizer.decode(kept) == rec.answer + "<|im_end|>"

@@ -54,8 +54,8 @@ def assert_same(a, b, path=""):
 
 SIM_CONFIGS = [
     {"frames": {"at_scene_start": "repeat"}},
-    {"frames": {"count": 1}, "radar": {"sweeps": 3, "filter": "all"}, "occlusion": {"mode": "any"}},
-    {"frames": {"count": 1}, "occlusion": {"mode": "off"}, "anno": {"category_prefixes": ["vehicle.car"]}},
+    {"frames": {"count": 1}, "radar": {"sweeps": 3, "filter": "all"}, "filter": {"name": "any"}},
+    {"frames": {"count": 1}, "filter": {"name": "off"}, "anno": {"category_prefixes": ["vehicle.car"]}},
 ]
 
 

@@ -15,10 +15,12 @@ from star_vlm.cli import main as cli_main
 from star_vlm.config import BenchConfig
 from star_vlm.errors import StarVLMError
 from star_vlm.qa.build import SkippedSampleWarning, build_bench
+from star_vlm.qa.frames import frame_rgb, keyframe_rgb
+from star_vlm.qa.schema import QARecord
 
 KEYS = {"id", "task", "source", "split", "label", "pixel", "distance_m", "messages", "images", "scene_token",
         "scene_name", "sample_token", "camera_token", "radar_token", "point_index", "instance_token", "focal_scale",
-        "intrinsic_px", "frame_timestamps_us", "clean_image"}
+        "intrinsic_px", "frame_timestamps_us", "clean_image", "label_value", "marker"}
 PIXEL_RE = re.compile(r"at pixel \((\d+), (\d+)\)")
 
 
@@ -49,20 +51,25 @@ def test_record_contract(tiny_bench):
             assert len(r["frame_timestamps_us"]) == len(r["images"]) and r["frame_timestamps_us"] == sorted(r["frame_timestamps_us"])
             assert r["intrinsic_px"][0] == pytest.approx(1000.0)  # focal unification: fx = f_norm
             assert (tiny_bench / r["clean_image"]).is_file() and r["clean_image"] not in r["images"][:-1] + ([] if r["source"] == "ego" else r["images"][-1:])
-            for img in r["images"]:
-                assert cv2.imread(str(tiny_bench / img)).shape == (h, w, 3)
+            rec = QARecord.from_json(r, tiny_bench / name, 1)
+            for img in rec.images:
+                assert frame_rgb(rec, img).shape == (h, w, 3)
             if r["source"] == "ego":
                 assert r["pixel"] is None and r["task"] == "ego_velocity"
                 continue
             x, y = r["pixel"]
             assert 0 <= x < w and 0 <= y < h
             assert [int(v) for v in PIXEL_RE.search(user["content"]).groups()] == [x, y]
-            marked = cv2.imread(str(tiny_bench / r["images"][-1]))[..., ::-1].astype(int)  # RGB after JPEG
-            assert marked[y, x, 0] > 180 and marked[y, x, 1] < 90 and marked[y, x, 2] < 90
+            assert r["images"][-1].startswith("images/marked/") and not (tiny_bench / r["images"][-1]).exists()
+            marked = keyframe_rgb(QARecord.from_json(r, tiny_bench / name, 1)).astype(int)  # drawn on read
+            assert marked[y, x].tolist() == [255, 0, 0]
+            assert r["marker"] == {"length_px": 40, "head_px": 14, "thickness_px": 3, "color_rgb": [255, 0, 0]}
             if r["task"] == "motion":
+                assert r["label_value"] is None
                 assert assistant["content"] == f"The point has motion state {r['label']}."
             else:
-                assert assistant["content"] == f"The point has radial velocity {r['label']:.2f} m/s relative to the camera."
+                assert isinstance(r["label"], str) and float(r["label"]) == r["label_value"]
+                assert assistant["content"] == f"The point has radial velocity {r['label']} m/s relative to the camera."
 
 
 def test_every_radar_label_matches_the_pcd(tiny_root, tiny_bench):
@@ -75,7 +82,7 @@ def test_every_radar_label_matches_the_pcd(tiny_root, tiny_bench):
         x, y, dyn, vx, vy = raw[[0, 1, 3, 6, 7], r["point_index"]]
         assert r["distance_m"] == pytest.approx(np.hypot(x, y), abs=1e-3)
         if r["task"] == "radial_velocity":
-            assert r["label"] == pytest.approx((x * vx + y * vy) / np.hypot(x, y), abs=0.005 + 1e-9)
+            assert r["label_value"] == pytest.approx((x * vx + y * vy) / np.hypot(x, y), abs=0.005 + 1e-9)
         else:
             assert r["label"] == {0: "moving", 2: "moving", 6: "moving", 1: "static", 3: "static", 5: "static"}[int(dyn)]
         # Independent projection of this row: radar -> ego -> global -> ego(camera time) -> camera -> pixel.
@@ -115,11 +122,12 @@ def test_anno_and_ego_labels_match_the_scene(tiny_root, tiny_bench):
         v_box = (12.0 if r["instance_token"] == "inst_moving" else 0.0) * heading
         assert r["distance_m"] == pytest.approx(np.linalg.norm(query - cam_pos), abs=1e-3)
         if r["task"] == "radial_velocity":
-            assert r["label"] == pytest.approx(np.dot(v_box - v_cam, ray), abs=0.005 + 1e-6)
+            assert r["label_value"] == pytest.approx(np.dot(v_box - v_cam, ray), abs=0.005 + 1e-6)
         else:
             assert r["label"] == ("moving" if r["instance_token"] == "inst_moving" else "static")
     ego = read(tiny_bench, "qa_ego.jsonl")
-    assert [r["label"] for r in ego] == [tinyroot.EGO_SPEED_MPS] * 2
+    assert [r["label_value"] for r in ego] == [tinyroot.EGO_SPEED_MPS] * 2
+    assert [r["label"] for r in ego] == [f"{tinyroot.EGO_SPEED_MPS:.2f}"] * 2
 
 
 def test_datasets_loads_the_files_as_written(tiny_bench):

@@ -14,14 +14,14 @@ def test_default_yaml_equals_code_defaults():
 
 def test_unknown_key_names_file_key_and_choices(tmp_path):
     path = tmp_path / "b.yaml"
-    path.write_text("occlusion:\n  radius: 30\n")
-    with pytest.raises(ConfigError, match=r"b\.yaml: unknown key 'occlusion.radius'; valid keys here: depth_margin_m"):
+    path.write_text("filter:\n  paper:\n    radius: 30\n")
+    with pytest.raises(ConfigError, match=r"b\.yaml: unknown key 'filter.paper.radius'; valid keys here: depth_margin_m"):
         load_bench_config(path)
 
 
 def test_overrides_and_bad_values():
-    cfg = load_bench_config(DEFAULT_CONFIG, ["occlusion.radius_px=40", "radar.filter=all"])
-    assert cfg.occlusion.radius_px == 40 and cfg.radar.filter == "all"
+    cfg = load_bench_config(DEFAULT_CONFIG, ["filter.paper.radius_px=40", "radar.filter=all"])
+    assert cfg.filter.paper.radius_px == 40 and cfg.radar.filter == "all"
     with pytest.raises(ConfigError, match="radar.filter"):
         load_bench_config(DEFAULT_CONFIG, ["radar.filter=some"])
     with pytest.raises(ConfigError, match="head_px"):

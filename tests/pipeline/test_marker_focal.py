@@ -60,11 +60,12 @@ def test_working_pixels_equal_projection_with_resized_intrinsic():
     np.testing.assert_allclose(to_working_px(uv, s), uv2, atol=1e-9)
 
 
-def test_resize_moves_a_bright_pixel_where_the_map_says():
+@pytest.mark.parametrize("shrink_filter", ["linear", "area"])
+def test_resize_moves_a_bright_pixel_where_the_map_says(shrink_filter):
     img = np.zeros((400, 800, 3), np.uint8)
     img[200:204, 500:504] = 255  # a 4x4 block centred at (501.5, 201.5)
     fmap = focal_map(2000.0, 800, 400, 1000.0)  # scale 0.5
-    out = resize_to_working(img, fmap)
+    out = resize_to_working(img, fmap, shrink_filter)
     ys, xs = np.nonzero(out[..., 0] > 0)
     w = out[ys, xs, 0].astype(float)
     centre = np.array([np.sum(xs * w) / w.sum(), np.sum(ys * w) / w.sum()])

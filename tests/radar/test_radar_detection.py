@@ -62,3 +62,29 @@ def test_max_detections_keeps_the_strongest():
     # SNR = ref + rcs_i - 40 log10(R_i): rcs grows 1 dB per post, the range loss < 1 dB: the last 10 are strongest.
     assert set(sw.body_id) == {f"scenery/post/{i}" for i in range(20, 30)}
     np.testing.assert_array_equal(sw.fields["id"], np.arange(10))
+
+
+def test_ground_multipath_two_ray_closed_form():
+    """Path difference 2 h_s h_p / R: a quarter-wavelength difference (phase pi/2) gives |1 - j rho|^4; half a
+    wavelength (phase pi) the constructive maximum (1 + rho)^4; rho = 0 no effect."""
+    from simradar.radar import detection
+
+    cfg = RadarConfig(ground_reflection_coefficient=0.4, wavelength_m=0.004)
+    h_s, r = 0.5, 50.0
+    h_p = np.array([0.25, 0.5]) * 0.004 * r / (2 * h_s)  # dL = lambda / 4, lambda / 2
+    got = detection.ground_multipath_db(np.full(2, r), h_s, h_p, cfg)
+    np.testing.assert_allclose(got, [40 * np.log10(np.hypot(1.0, 0.4)), 40 * np.log10(1.4)], atol=1e-9)
+    quiet = RadarConfig(ground_reflection_coefficient=0.0)
+    np.testing.assert_array_equal(detection.ground_multipath_db(np.full(2, r), h_s, h_p, quiet), [0.0, 0.0])
+
+
+def test_side_lobes_just_outside_the_zone_edges():
+    from simradar.radar import detection
+
+    cfg = RadarConfig(sidelobe_margin_deg=3.0, sidelobe_loss_db=15.0)
+    r = np.array([100.0, 100.0, 100.0, 50.0, 50.0])
+    az = np.radians([5.0, 10.5, 13.0, 47.0, 49.0])  # far main; far side lobe; outside; near side lobe; outside
+    gain, side, zone = detection.beam(r, az, cfg)
+    np.testing.assert_array_equal(side, [False, True, False, True, False])
+    np.testing.assert_array_equal(zone, [0, 0, -1, 1, -1])
+    assert gain[1] == -cfg.beam_edge_loss_db - 15.0 and np.isneginf(gain[[2, 4]]).all()

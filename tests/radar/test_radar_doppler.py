@@ -8,6 +8,7 @@ from simradar.radar.doppler import radial_velocity_mps, sensor_velocity_global_m
 from simradar.radar.model import simulate_sweep
 
 QUIET = dict(yaw_deg=0.0, clutter_rate_per_sweep=0.0, ghost_probability=0.0, underbody_probability=0.0,
+             ground_reflection_coefficient=0.0, sidelobe_margin_deg=0.0,
              range_noise_m=0.0, azimuth_noise_deg=0.0, velocity_noise_mps=0.0, rcs_noise_db=0.0,
              scatterer_rcs_spread_db=0.0, reference_snr_db=60.0)
 MOUNT_X_M = 3.412

@@ -3,6 +3,7 @@ import numpy as np
 from radar_scenes import boxes, ego, highway_scene, snapshot
 
 from simradar.radar.config import RadarConfig
+from simradar.radar import fields
 from simradar.radar.fields import RADAR_DTYPE, rms_code
 from simradar.radar.model import simulate_sweep
 from simradar.world import KIND_CLUTTER, KIND_GHOST, KIND_SCENERY, KIND_UNDERBODY, KIND_VEHICLE
@@ -66,13 +67,65 @@ def test_crossing_vehicle():
     assert len(sw) > 0 and set(sw.fields["dyn_prop"]) <= {5, 6}
 
 
-def test_default_devkit_filters_drop_mostly_artefacts():
+def test_default_devkit_filters_drop_mostly_what_is_not_a_clean_return():
+    """Dropped by the devkit defaults: artefacts, weak returns and returns crowded by an unresolved stronger
+    neighbour; kept: isolated strong returns. Crowding and strength are recomputed here from the pcd alone."""
     sweeps = _sweeps()
     f = np.concatenate([s.fields for s in sweeps])
     kind = np.concatenate([s.kind for s in sweeps])
     kept = (f["invalid_state"] == 0) & (f["ambig_state"] == 3) & (f["dyn_prop"] <= 6)
     artefact = np.isin(kind, [KIND_CLUTTER, KIND_GHOST])
-    assert (~kept[artefact]).mean() > 0.6
-    assert (~kept[~artefact]).mean() < 0.15
-    assert np.isin(kind[~kept], [KIND_CLUTTER, KIND_GHOST]).any() and (f["dyn_prop"][~kept] == 7).any()
+    isolated_strong = np.concatenate([_isolated(s.fields) & (s.fields["rcs"] >= 3.0) & (s.snr_db > 25.0)
+                                      for s in sweeps])
+    clean = isolated_strong & ~artefact
+    assert clean.sum() > 30 and artefact.sum() > 30
+    assert kept[clean].mean() > 0.85  # clean returns survive
+    assert (~kept[artefact]).mean() > (~kept[clean]).mean() + 0.3  # artefacts are dropped far more often
     assert set(f["is_quality_valid"]) == {1}
+
+
+def _isolated(f: np.ndarray) -> np.ndarray:
+    """(N,) no other cluster within 2 m and 5 deg (wider than any resolution cell of the default zones)."""
+    r, az = np.hypot(f["x"], f["y"]), np.arctan2(f["y"], f["x"])
+    close = (np.abs(r[:, None] - r[None]) < 2.0) & (np.abs(az[:, None] - az[None]) < np.radians(5.0))
+    return close.sum(axis=1) == 1
+
+
+def test_invalid_state_rules_closed_form():
+    """Two clusters in one far-scan cell (0.5 m, 0.5 deg apart): the weaker is 0x0b (3 dB weaker) or 0x09 (15 dB),
+    the stronger 0x10; a lone weak one 0x04; a side-lobe one 0x07 with code 0 rms fields and dyn_prop 4."""
+    cfg = RadarConfig(**QUIET)
+    r = np.array([100.0, 100.5, 100.0, 100.5, 150.0, 60.0])
+    az = np.radians([0.0, 0.5, 5.0, 5.5, -3.0, 8.0])
+    snr = np.array([20.0, 17.0, 30.0, 15.0, 20.0, 20.0])
+    rcs = np.array([5.0, 5.0, 5.0, 5.0, -3.0, 5.0])
+    side = np.array([False] * 5 + [True])
+    zone = np.zeros(6, int)
+    nb = fields.unresolved_neighbours(r, az, np.full(6, 1.79), np.full(6, np.radians(1.6)))
+    state = fields.invalid_states(snr, rcs, nb, side, np.zeros(6, bool), cfg)
+    np.testing.assert_array_equal(state, [0x10, 0x0B, 0x10, 0x09, 0x04, 0x07])
+    from simradar.radar.artefacts import Measurement
+    meas = Measurement(r * np.cos(az), r * np.sin(az), np.zeros(6), rcs)
+    out = fields.build_fields(meas, np.zeros(6, np.uint8), snr, side, zone, np.zeros(3), np.zeros((6, 3)),
+                              np.zeros(6, bool), cfg, np.random.default_rng(0))
+    assert out["dyn_prop"][5] == 4 and out["x_rms"][5] == out["vx_rms"][5] == out["ambig_state"][5] == 0
+    assert out["pdh0"].tolist() == [1, 3, 1, 3, 3, 6]
+
+
+def test_rms_codes_grow_as_the_snr_falls():
+    """At boresight sigma_x = sqrt(floor^2 + (scale x cell)^2 / SNR), the SNR not below the Swerling I threshold
+    (Pd = 0.5 at Pfa 1e-6: 12.8 dB): x_rms is the code of that sigma; 10 dB and 0 dB give the threshold's code."""
+    cfg = RadarConfig(**QUIET)
+    snr_db = np.array([40.0, 20.0, 10.0, 0.0])
+    n = len(snr_db)
+    from simradar.radar.artefacts import Measurement
+    meas = Measurement(np.full(n, 100.0), np.zeros(n), np.zeros(n), np.full(n, 10.0))
+    out = fields.build_fields(meas, np.zeros(n, np.uint8), snr_db, np.zeros(n, bool), np.zeros(n, int), np.zeros(3),
+                              np.zeros((n, 3)), np.zeros(n, bool), cfg, np.random.default_rng(0))
+    snr = np.maximum(10 ** (snr_db / 10), np.log(cfg.false_alarm_probability) / np.log(0.5) - 1)  # CFAR threshold
+    sigma = np.sqrt(cfg.position_rms_floor_m**2 + (cfg.range_rms_snr_scale * 1.79) ** 2 / snr)
+    expected = np.round(np.log(sigma / 0.005) / (np.log(2000.0) / 30)).astype(int)
+    np.testing.assert_array_equal(out["x_rms"], expected)
+    assert np.all(np.diff(out["x_rms"]) >= 0) and out["x_rms"][-1] > out["x_rms"][0]
+    assert out["x_rms"][2] == out["x_rms"][3]
+    assert set(out["vy_rms"]) == {cfg.lateral_velocity_rms_code}

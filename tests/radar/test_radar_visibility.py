@@ -53,3 +53,13 @@ def test_car_beside_truck_is_seen_directly():
     car = dict(id="car", center=(45.0, 7.5, 0.75))
     sw = simulate_sweep(snapshot(ego(20.0), boxes([truck, car])), RadarConfig(**QUIET), np.random.default_rng(0))
     assert set(sw.kind[sw.body_id == "car"]) == {KIND_VEHICLE}
+
+
+def test_tall_points_are_seen_over_a_low_blocker():
+    """3D ray from a sensor 0.5 m up: over a car 1.5 m tall at 10 m, a facade point at 20 m is hidden below
+    z = 0.5 + (1.5 - 0.5) * 20 / 9 = 2.72 m (the ray meets the roof at the car's near face, x = 9 m) and seen above."""
+    car = boxes([dict(id="b", center=(10.0, 0.0, 0.75), size=(2.0, 2.0, 1.5))])
+    z = np.array([0.5, 2.6, 2.85, 6.0])
+    pts = np.column_stack([np.full(4, 20.0), np.zeros(4), z])
+    hidden = hidden_by_vehicles(pts, np.full(4, -1), np.array([0.0, 0.0, 0.5]), car)
+    np.testing.assert_array_equal(hidden, [True, True, False, False])

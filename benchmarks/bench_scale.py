@@ -1,0 +1,173 @@
+"""Scale-out on this machine: `simradar generate` and `star-vlm bench` with 1 and 2 workers, and the merge's cost
+as the scene count grows.
+
+Measured in one run:
+  generate   the whole `simradar generate --scenes S --seconds T --workers W` command, W = 1 then 2, wall and CPU
+             seconds (CPU: the command and its worker processes); speed-up = wall(1) / wall(2) (goal >= 1.8x);
+             the two datasets must be byte-identical (checked). From W = 1: the cost of one simulated hour on one
+             core, CPU seconds x 3600 / simulated seconds (docs/SCALE.md).
+  bench      `star-vlm bench DATAROOT --workers W` on the generated dataset, W = 1 then 2 (goal >= 1.7x), where
+             star-vlm bench has --workers
+  merge      `simradar.export.dataset.assemble` (tables, tokens, chains, truth lists from the fragments) over the
+             first k scenes of the generated dataset, k = 1, 2, 4, ... S, best of 3: its seconds per scene say
+             how it grows (a line through the points: fixed cost + cost per scene)
+The machine may be shared: the load average before and after is recorded, and each comparison runs back to back.
+
+    python benchmarks/bench_scale.py [--scenes 4] [--seconds 3] [--config CFG] [--out result.json]
+"""
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import os
+import resource
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+import simradar
+from simradar.config import DEFAULT_CONFIG, load_sim_config
+from simradar.export.dataset import assemble
+
+BENCH_SCHEMA_VERSION = 1
+GOAL_GENERATE_SPEEDUP = 1.8
+GOAL_BENCH_SPEEDUP = 1.7
+
+
+def _run(cmd: list[str]) -> dict:
+    """Wall and CPU seconds (user + system of the command and every process it waited for) of one command."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    start = time.perf_counter()
+    done = subprocess.run(cmd, capture_output=True, text=True)
+    wall = time.perf_counter() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    if done.returncode != 0:
+        raise SystemExit(f"{' '.join(cmd)} failed:\n{done.stderr[-2000:]}")
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return {"wall_s": wall, "cpu_s": cpu}
+
+
+def _digest(root: Path) -> str:
+    h = hashlib.sha256()
+    for path in sorted(p for p in root.rglob("*") if p.is_file()):
+        h.update(str(path.relative_to(root)).encode())
+        h.update(path.read_bytes())
+    return h.hexdigest()
+
+
+def generate_runs(config: Path, scenes: int, seconds: float, work: Path) -> dict:
+    out = {}
+    for workers in (1, 2):
+        root = work / f"sim-w{workers}"
+        cmd = [sys.executable, "-m", "simradar.cli", "generate", "--config", str(config), "--out", str(root),
+               "--scenes", str(scenes), "--seconds", str(seconds), "--workers", str(workers), "--no-progress"]
+        out[workers] = _run(cmd) | {"digest": _digest(root)}
+    if out[1]["digest"] != out[2]["digest"]:
+        raise SystemExit("1 and 2 workers wrote different datasets")
+    simulated_s = scenes * seconds
+    return {
+        "scenes": scenes,
+        "scene_seconds": seconds,
+        "workers_1": out[1],
+        "workers_2": out[2],
+        "speedup": out[1]["wall_s"] / out[2]["wall_s"],
+        "cpu_overhead_2_workers": out[2]["cpu_s"] / out[1]["cpu_s"],
+        "core_hours_per_simulated_hour": out[1]["cpu_s"] / simulated_s,
+        "wall_hours_per_simulated_hour_1_worker": out[1]["wall_s"] / simulated_s,
+        "identical": True,
+    }
+
+
+def _bench_has_workers() -> bool:
+    done = subprocess.run([sys.executable, "-m", "star_vlm.cli", "bench", "--help"], capture_output=True, text=True)
+    return done.returncode == 0 and "--workers" in done.stdout
+
+
+def bench_runs(dataroot: Path, work: Path) -> dict | None:
+    if not _bench_has_workers():
+        return None
+    out = {}
+    for workers in (1, 2):
+        cmd = [sys.executable, "-m", "star_vlm.cli", "bench", str(dataroot), "--version", "v1.0-sim", "--out",
+               str(work / f"bench-w{workers}"), "--workers", str(workers), "--no-progress"]
+        out[workers] = _run(cmd)
+    return {"workers_1": out[1], "workers_2": out[2], "speedup": out[1]["wall_s"] / out[2]["wall_s"]}
+
+
+def merge_scaling(dataroot: Path, config_path: Path, scenes: int, seconds: float, work: Path) -> dict:
+    """assemble() over the first k scenes (a copy of the dataset, so its tables are rewritten freely)."""
+    root = work / "merge"
+    shutil.copytree(dataroot, root)
+    config = load_sim_config(config_path, [f"scenes={scenes}", f"scene_seconds={seconds}"])
+    counts = sorted({k for k in (1, 2, 4, 8, 16, 32, 64) if k < scenes} | {scenes})
+    points = []
+    for k in counts:
+        best = float("inf")
+        for _ in range(3):
+            start = time.perf_counter()
+            assemble(root, config, k)
+            best = min(best, time.perf_counter() - start)
+        points.append({"scenes": k, "seconds": best})
+    k = np.array([p["scenes"] for p in points], float)
+    s = np.array([p["seconds"] for p in points])
+    slope, intercept = np.polyfit(k, s, 1) if len(k) > 1 else (s[0], 0.0)
+    return {"points": points, "seconds_per_scene": float(slope), "fixed_seconds": float(intercept),
+            "seconds_per_simulated_hour": float(slope) * 3600.0 / seconds}
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--config", type=Path, default=DEFAULT_CONFIG, help="sim YAML (default: %(default)s)")
+    parser.add_argument("--scenes", type=int, default=4, help="scenes per generate run (even: 2 workers share)")
+    parser.add_argument("--seconds", type=float, default=3.0, help="scene length, s")
+    parser.add_argument("--no-bench", action="store_true", help="skip the star-vlm bench runs")
+    parser.add_argument("--out", type=Path, help="also write the result as JSON here")
+    args = parser.parse_args(argv)
+
+    load_before = os.getloadavg()
+    with tempfile.TemporaryDirectory() as tmp:
+        work = Path(tmp)
+        generate = generate_runs(args.config, args.scenes, args.seconds, work)
+        bench = None if args.no_bench else bench_runs(work / "sim-w1", work)
+        merge = merge_scaling(work / "sim-w1", args.config, args.scenes, args.seconds, work)
+    result = {
+        "benchmark": "bench_scale",
+        "schema_version": BENCH_SCHEMA_VERSION,
+        "package_version": simradar.__version__,
+        "config_file": str(args.config),
+        "cpus": os.cpu_count(),
+        "load_average_before": list(load_before),
+        "load_average_after": list(os.getloadavg()),
+        "generate": generate,
+        "bench": bench,
+        "merge": merge,
+    }
+    g = generate
+    print(f"load average before {load_before[0]:.2f}, after {result['load_average_after'][0]:.2f} "
+          f"({result['cpus']} CPUs)")
+    print(f"generate {g['scenes']} x {g['scene_seconds']:g} s: 1 worker {g['workers_1']['wall_s']:.1f} s wall "
+          f"({g['workers_1']['cpu_s']:.1f} s CPU), 2 workers {g['workers_2']['wall_s']:.1f} s wall "
+          f"({g['workers_2']['cpu_s']:.1f} s CPU): speed-up {g['speedup']:.2f}x (goal >= {GOAL_GENERATE_SPEEDUP}x): "
+          f"{'met' if g['speedup'] >= GOAL_GENERATE_SPEEDUP else 'NOT met'}; byte-identical outputs")
+    print(f"one simulated hour costs {g['core_hours_per_simulated_hour']:.1f} core-hours (CPU of the 1-worker run)")
+    if bench is not None:
+        print(f"star-vlm bench: 1 worker {bench['workers_1']['wall_s']:.1f} s, 2 workers "
+              f"{bench['workers_2']['wall_s']:.1f} s: speed-up {bench['speedup']:.2f}x (goal >= "
+              f"{GOAL_BENCH_SPEEDUP}x): {'met' if bench['speedup'] >= GOAL_BENCH_SPEEDUP else 'NOT met'}")
+    points = ", ".join(f"{p['scenes']}: {1e3 * p['seconds']:.0f} ms" for p in merge["points"])
+    print(f"merge (scenes: best of 3) {points}; {1e3 * merge['seconds_per_scene']:.1f} ms per scene + "
+          f"{1e3 * merge['fixed_seconds']:.0f} ms fixed = {merge['seconds_per_simulated_hour']:.1f} s per simulated "
+          "hour")
+    if args.out:
+        args.out.write_text(json.dumps(result, indent=2) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

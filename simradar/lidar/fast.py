@@ -1,0 +1,136 @@
+"""Compiled (numba) steps 3-5 of `simradar.lidar.model`: ray casting, returns and motion compensation, ray by
+ray and box by box, with no temporary arrays.
+
+Optional: without numba, `AVAILABLE` is False and `model.trace_numpy` runs. Same inputs, same random draws, the
+same formulas; the results agree to rounding (sin, cos and powers come from another maths library), which the
+tests check. Each path is deterministic on its own.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from simradar.geometry import RigidTransform
+from simradar.lidar.config import LidarConfig
+from simradar.lidar.raycast import Rays, candidate_ranges
+from simradar.world import KIND_GROUND, KIND_NO_RETURN
+
+try:
+    import numba
+except ImportError:  # pragma: no cover - depends on the environment
+    numba = None
+
+AVAILABLE = numba is not None
+_LN10_OVER_10 = np.log(10.0) / 10.0  # 10 ** (x / 10) = exp(x ln(10) / 10)
+
+
+def _slab(o: float, d: float, half: float) -> tuple[float, float]:
+    if d == 0.0:
+        return (-np.inf, np.inf) if abs(o) <= half else (np.inf, -np.inf)
+    t1, t2 = (-half - o) / d, (half - o) / d
+    return min(t1, t2), max(t1, t2)
+
+
+def _cast(origin, direction_ego, cos_yaw, sin_yaw, dt, centre, velocity, yaw, yaw_rate, size_wlh,
+          k_first, span, b_lo, n_b, range_m, box, cos_inc):
+    """Nearest hit per ray: the ground z = 0 first, then every box over its candidate block (ties: first box)."""
+    n_fire, n_beam = direction_ego.shape[0], direction_ego.shape[1]
+    direction = np.empty((n_fire, n_beam, 3))
+    for k in range(n_fire):
+        for b in range(n_beam):
+            ex, ey, ez = direction_ego[k, b, 0], direction_ego[k, b, 1], direction_ego[k, b, 2]
+            direction[k, b, 0] = cos_yaw[k] * ex - sin_yaw[k] * ey
+            direction[k, b, 1] = sin_yaw[k] * ex + cos_yaw[k] * ey
+            direction[k, b, 2] = ez
+            r = k * n_beam + b
+            if ez < 0 and origin[k, 2] > 0:
+                range_m[r] = -origin[k, 2] / ez
+                cos_inc[r] = -ez
+    for j in range(len(yaw)):
+        hx, hy, hz = 0.5 * size_wlh[j, 1], 0.5 * size_wlh[j, 0], 0.5 * size_wlh[j, 2]
+        for q in range(span[j]):
+            k = (k_first[j] + q) % n_fire
+            a = yaw[j] - yaw_rate[j] * dt[k]
+            c, s = np.cos(a), np.sin(a)
+            rx = origin[k, 0] - centre[j, 0] + velocity[j, 0] * dt[k]
+            ry = origin[k, 1] - centre[j, 1] + velocity[j, 1] * dt[k]
+            rz = origin[k, 2] - centre[j, 2]
+            ox, oy = c * rx + s * ry, -s * rx + c * ry
+            for b in range(b_lo[j], b_lo[j] + n_b[j]):
+                dx = c * direction[k, b, 0] + s * direction[k, b, 1]
+                dy = -s * direction[k, b, 0] + c * direction[k, b, 1]
+                dz = direction[k, b, 2]
+                x_lo, x_hi = _slab(ox, dx, hx)
+                y_lo, y_hi = _slab(oy, dy, hy)
+                z_lo, z_hi = _slab(rz, dz, hz)
+                t_near = max(max(x_lo, y_lo), z_lo)
+                t_far = min(min(x_hi, y_hi), z_hi)
+                r = k * n_beam + b
+                if t_near <= t_far and t_near > 0 and t_near < range_m[r]:
+                    range_m[r] = t_near
+                    box[r] = j
+                    cos_inc[r] = abs(dx if x_lo == t_near else (dy if y_lo == t_near else dz))
+    return direction
+
+
+def _finish(origin, direction, range_m, box, cos_inc, box_reflectivity, box_kind, box_body, ground_reflectivity,
+            min_range_m, max_range_m, usable_range_m, reference_reflectivity, incidence_exponent, range_noise_m,
+            speckle_db, noise, speckle, rotation, translation, points, true_range, kind, body):
+    """Detection, noise, intensity and compensation into the sensor frame at the sweep timestamp, per ray."""
+    n_fire, n_beam = direction.shape[0], direction.shape[1]
+    for k in range(n_fire):
+        for b in range(n_beam):
+            r = k * n_beam + b
+            j = box[r]
+            rho = box_reflectivity[j] if j >= 0 else ground_reflectivity
+            t = range_m[r]
+            seen = t >= min_range_m and t <= max_range_m  # the power law only inside the range gate
+            echo = 0.0
+            if seen:
+                echo = np.exp(incidence_exponent * np.log(cos_inc[r])) if cos_inc[r] > 0 else 0.0
+                seen = t <= usable_range_m * np.sqrt(rho * echo / reference_reflectivity)
+            m = t + range_noise_m * noise[k, b] if seen else 0.0
+            px = origin[k, 0] + m * direction[k, b, 0]
+            py = origin[k, 1] + m * direction[k, b, 1]
+            pz = origin[k, 2] + m * direction[k, b, 2]
+            for i in range(3):
+                points[r, i] = rotation[i, 0] * px + rotation[i, 1] * py + rotation[i, 2] * pz + translation[i]
+            if seen:
+                value = 255.0 * rho * echo * np.exp(speckle_db * speckle[k, b] * _LN10_OVER_10)
+                points[r, 3] = min(max(np.round(value), 0.0), 255.0)
+                true_range[r] = t
+                kind[r] = box_kind[j] if j >= 0 else KIND_GROUND
+                body[r] = box_body[j] if j >= 0 else -1
+            else:
+                points[r, 3] = 0.0
+                true_range[r] = 0.0
+                kind[r] = KIND_NO_RETURN
+                body[r] = -1
+            points[r, 4] = b
+
+
+if AVAILABLE:
+    _slab = numba.njit(cache=True, inline="always")(_slab)
+    _cast = numba.njit(cache=True)(_cast)
+    _finish = numba.njit(cache=True)(_finish)
+
+
+def trace(rays: Rays, sb, lidar: LidarConfig, noise: np.ndarray, speckle: np.ndarray,
+          to_sensor: RigidTransform) -> tuple[np.ndarray, ...]:
+    """Compiled `model.trace_numpy`: (points (N, 5) float32, true range (N,), kind (N,) uint8, body (N,) int64)."""
+    n_fire, n_beam = rays.shape
+    n = n_fire * n_beam
+    boxes = sb.boxes
+    range_m, box, cos_inc = np.full(n, np.inf), np.full(n, -1, np.int64), np.zeros(n)
+    k_first, span, b_lo, n_b = (np.ascontiguousarray(a, dtype=np.int64)
+                                for a in candidate_ranges(rays, boxes, lidar.max_range_m))
+    direction = _cast(rays.origin_global_m, np.ascontiguousarray(rays.direction_ego), rays.cos_yaw, rays.sin_yaw,
+                      rays.time_before_end_s, boxes.center_global_m, boxes.velocity_global_mps,
+                      boxes.yaw_global_rad, boxes.yaw_rate_radps, boxes.size_wlh_m, k_first, span, b_lo, n_b,
+                      range_m, box, cos_inc)
+    points, true_range = np.empty((n, 5), np.float32), np.empty(n)
+    kind, body = np.empty(n, np.uint8), np.empty(n, np.int64)
+    _finish(rays.origin_global_m, direction, range_m, box, cos_inc, sb.reflectivity, sb.kind, sb.body,
+            lidar.ground_reflectivity, lidar.min_range_m, lidar.max_range_m, lidar.usable_range_m,
+            lidar.reference_reflectivity, lidar.incidence_exponent, lidar.range_noise_m, lidar.intensity_speckle_db,
+            noise, speckle, to_sensor.rotation, to_sensor.translation_m, points, true_range, kind, body)
+    return points, true_range, kind, body

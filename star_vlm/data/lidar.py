@@ -1,0 +1,140 @@
+"""LIDAR_TOP sweeps of a `KeyframeBatch`'s samples, read through the devkit tables and projected into each keyframe
+camera (the input of the lidar-based radar filters, `star_vlm.filters`).
+
+A sweep is a nuScenes `.pcd.bin`: float32 rows x, y, z, intensity, ring in the lidar frame at the sweep time. The
+keyframe sweep is the sample's own LIDAR_TOP record; `sweeps - 1` earlier ones follow its `prev` links (fewer at a
+scene start). Each sweep goes lidar -> ego(t_sweep) -> global -> keyframe camera (the keyframe camera's own pose, one
+composed transform), so static points land where the camera sees them. With `move_with_boxes`, points inside an annotated box (the box
+taken back to the sweep time along its devkit velocity) are carried with that velocity to the camera time
+(translation only), as accumulating methods such as RC-PDA do. Per keyframe only the table walk is Python; every
+sweep is one vectorised transform.
+"""
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from nuscenes.nuscenes import NuScenes
+from scipy.spatial import cKDTree
+
+from star_vlm.data.batch import KeyframeBatch
+from star_vlm.data.tables import get_record, transform_matrix
+from star_vlm.errors import StarVLMError
+
+LIDAR_CHANNEL = "LIDAR_TOP"
+LIDAR_COLUMNS = ("x", "y", "z", "intensity", "ring")
+MIN_DEPTH_M = 1.0  # in front of the camera by more than this, as the radar projection
+BOX_MARGIN_M = 0.2  # a lidar point this close outside a box still moves with it
+CARRY_REACH_M = 10.0  # points this far behind the camera plane may still be carried in front of it
+
+
+@dataclass(frozen=True)
+class LidarBatch:
+    """Projected lidar points of every keyframe of a batch, sorted by keyframe."""
+
+    uv_px: np.ndarray  # (L, 2) original image pixels of the keyframe camera
+    depth_m: np.ndarray  # (L,) camera-frame depth
+    height_ego_m: np.ndarray  # (L,) z in the ego frame of its sweep (ego origin on the ground in nuScenes)
+    keyframe: np.ndarray  # (L,) int64 owner keyframe, non-decreasing
+    has_lidar: np.ndarray  # (B,) bool: the keyframe's sample has a LIDAR_TOP record
+
+    def __len__(self) -> int:
+        return len(self.depth_m)
+
+
+def read_lidar_bin(path: str | Path) -> np.ndarray:
+    """(N, 5) float32 rows of a nuScenes `.pcd.bin` (x, y, z, intensity, ring; lidar frame)."""
+    path = Path(path)
+    try:
+        raw = np.fromfile(path, dtype="<f4")
+    except OSError as exc:
+        raise StarVLMError(f"{path}: lidar sweep not readable ({exc.strerror or exc})") from None
+    if raw.size % len(LIDAR_COLUMNS):
+        raise StarVLMError(f"{path}: {raw.size * 4} bytes is not a whole number of 5-float32 lidar points")
+    return raw.reshape(-1, len(LIDAR_COLUMNS))
+
+
+def _transform(m: np.ndarray, xyz: np.ndarray) -> np.ndarray:
+    return xyz @ m[:3, :3].T + m[:3, 3]
+
+
+def _carry_with_boxes(cam_m: np.ndarray, batch: KeyframeBatch, b: int, dt_to_sample_s: float,
+                      dt_to_camera_s: float) -> np.ndarray:
+    """(P, 3) camera-frame points inside keyframe b's boxes (taken dt_to_sample_s before the sample) moved by
+    v * dt_to_camera_s. Candidates per box from one k-d tree of the points, then the exact box test on those pairs;
+    boxes and velocities are turned into the camera frame, the points never leave it."""
+    start, stop = np.searchsorted(batch.ann_keyframe, [b, b + 1])
+    velocity = batch.ann_velocity_global_mps[start:stop]
+    rows = start + np.flatnonzero(np.isfinite(velocity).all(axis=1) & (np.linalg.norm(velocity, axis=1) > 0))
+    if not len(rows) or not len(cam_m):
+        return cam_m
+    rot_cg, t_cg = batch.camera_from_global[b][:3, :3], batch.camera_from_global[b][:3, 3]
+    v_cam = batch.ann_velocity_global_mps[rows] @ rot_cg.T
+    centre = (batch.ann_center_global_m[rows] - batch.ann_velocity_global_mps[rows] * dt_to_sample_s) @ rot_cg.T + t_cg
+    rot = rot_cg @ batch.ann_rotation_global[rows]  # (M, 3, 3) box -> camera
+    half = batch.ann_size_wlh_m[rows][:, [1, 0, 2]] / 2 + BOX_MARGIN_M  # (M, 3) along length, width, height
+    near = cKDTree(cam_m).query_ball_point(centre, r=np.linalg.norm(half, axis=1))
+    box = np.repeat(np.arange(len(rows)), [len(n) for n in near])
+    point = np.fromiter(itertools.chain.from_iterable(near), dtype=np.int64, count=len(box))
+    local = np.einsum("qj,qjk->qk", cam_m[point] - centre[box], rot[box])
+    inside = np.all(np.abs(local) <= half[box], axis=1)
+    point, box = point[inside], box[inside]
+    first = np.unique(point, return_index=True)[1]  # a point inside two boxes moves with the first
+    out = cam_m.copy()
+    out[point[first]] += v_cam[box[first]] * dt_to_camera_s
+    return out
+
+
+class LidarSource:
+    """LIDAR_TOP sweeps of a devkit `NuScenes` handle, projected per batch (`project`)."""
+
+    def __init__(self, nusc: NuScenes, channel: str = LIDAR_CHANNEL):
+        self.nusc, self.channel = nusc, channel
+
+    def _chain(self, sample: dict, sweeps: int) -> list[dict]:
+        sd = get_record(self.nusc, "sample_data", sample["data"][self.channel], f"sample {sample['token']}")
+        chain = [sd]
+        while len(chain) < sweeps and chain[-1]["prev"]:
+            chain.append(get_record(self.nusc, "sample_data", chain[-1]["prev"], f"sample {sample['token']}"))
+        return chain
+
+    def project(self, batch: KeyframeBatch, sweeps: int = 1, move_with_boxes: bool = False) -> LidarBatch:
+        """Every keyframe's lidar sweeps (keyframe sweep + sweeps - 1 earlier) in its keyframe camera."""
+        uv, depth, height, owner = [], [], [], []
+        has = np.zeros(len(batch), dtype=bool)
+        for b, token in enumerate(batch.sample_tokens):
+            sample = get_record(self.nusc, "sample", token, "a keyframe of the batch")
+            if self.channel not in sample["data"]:
+                continue
+            has[b] = True
+            camera_us = get_record(self.nusc, "sample_data", batch.camera_tokens[b], f"sample {token}")["timestamp"]
+            cam_from_global = batch.camera_from_global[b]
+            width, height_px = batch.image_size_px[b]
+            intrinsic = batch.intrinsic[b]
+            for sd in self._chain(sample, sweeps):
+                pose = get_record(self.nusc, "ego_pose", sd["ego_pose_token"], f"sample_data {sd['token']}")
+                calib = get_record(self.nusc, "calibrated_sensor", sd["calibrated_sensor_token"],
+                                   f"sample_data {sd['token']}")
+                ego_from_lidar = transform_matrix(calib["translation"], calib["rotation"])
+                cam_from_lidar = cam_from_global @ transform_matrix(pose["translation"], pose["rotation"]) @ ego_from_lidar
+                xyz = read_lidar_bin(Path(self.nusc.dataroot) / sd["filename"])[:, :3].astype(np.float64)
+                cam = _transform(cam_from_lidar, xyz)
+                z_ego = xyz @ ego_from_lidar[2, :3] + ego_from_lidar[2, 3]
+                if move_with_boxes:
+                    reach = cam[:, 2] > MIN_DEPTH_M - CARRY_REACH_M  # the rest can never come into view
+                    cam, z_ego = cam[reach], z_ego[reach]
+                    cam = _carry_with_boxes(cam, batch, b, 1e-6 * (sample["timestamp"] - sd["timestamp"]),
+                                            1e-6 * (camera_us - sd["timestamp"]))
+                front = cam[:, 2] > MIN_DEPTH_M
+                cam, z_ego = cam[front], z_ego[front]
+                pix = (cam @ intrinsic.T)[:, :2] / cam[:, 2:3]
+                inside = (pix[:, 0] >= 0) & (pix[:, 0] < width) & (pix[:, 1] >= 0) & (pix[:, 1] < height_px)
+                uv.append(pix[inside])
+                depth.append(cam[inside, 2])
+                height.append(z_ego[inside])
+                owner.append(np.full(int(inside.sum()), b, dtype=np.int64))
+        cat = lambda parts, shape: np.concatenate(parts) if parts else np.zeros(shape)  # noqa: E731
+        return LidarBatch(cat(uv, (0, 2)), cat(depth, (0,)), cat(height, (0,)),
+                          cat(owner, (0,)).astype(np.int64), has)

@@ -1,0 +1,1 @@
+"""Experiments only a simulator with exact truth can run (`star-vlm experiment NAME`)."""

@@ -1,0 +1,38 @@
+"""Filter `doppler`: a radar point whose ego-motion compensated radial velocity agrees neither with static scenery
+(0 m/s) nor with an annotated box whose footprint it lies on is dropped (ghosts, clutter).
+
+The box's expected radial velocity is its devkit velocity (global frame) turned into the radar frame and projected
+on the radar -> point direction. A point on a box of unknown velocity (NaN: no neighbouring annotation) is kept.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from star_vlm.config import DopplerParams
+from star_vlm.filters.inputs import FilterInputs
+
+
+def on_box_pairs(inputs: FilterInputs, margin_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """(point, box) pairs where the point's global x-y position is inside the box footprint grown by margin_m."""
+    batch = inputs.batch
+    point, box = inputs.box_pairs
+    rel = inputs.global_xyz_m[point] - batch.ann_center_global_m[box]
+    local = np.einsum("qji,qj->qi", batch.ann_rotation_global[box], rel)  # box frame: x length, y width
+    half = batch.ann_size_wlh_m[box][:, [1, 0]] / 2 + margin_m
+    on = np.all(np.abs(local[:, :2]) <= half, axis=1)
+    return point[on], box[on]
+
+
+def doppler_keep(inputs: FilterInputs, params: DopplerParams) -> np.ndarray:
+    """(N,) bool: |v_r,comp| within the tolerance, or within it of the radial velocity of a box the point is on."""
+    v_r = inputs.radial_velocity_comp_mps
+    keep = np.abs(v_r) <= params.velocity_tolerance_mps
+    point, box = on_box_pairs(inputs, params.box_margin_m)
+    v_box_global = inputs.batch.ann_velocity_global_mps[box]
+    unknown = ~np.isfinite(v_box_global).all(axis=1)
+    rot_radar_from_global = inputs.global_from_radar[point][:, :3, :3].transpose(0, 2, 1)
+    v_box_radar = np.einsum("qij,qj->qi", rot_radar_from_global, np.nan_to_num(v_box_global))
+    expected = np.sum(v_box_radar[:, :2] * inputs.radial_unit_radar[point], axis=1)
+    agrees = unknown | (np.abs(v_r[point] - expected) <= params.velocity_tolerance_mps)
+    keep[point[agrees]] = True
+    return keep

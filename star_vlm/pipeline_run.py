@@ -1,0 +1,177 @@
+"""`run_pipeline`: the STAR-Bench pipeline over a dataroot, once, as one `PipelineRun` that the bench writer, the
+audits and the main job all consume.
+
+The dataset is processed scene by scene: one `load_batch` and one pass of `radar_queries_batch`,
+`anno_queries_batch` and `ego_labels_batch` per scene, and the scene parts are concatenated. A scene's numbers
+therefore never depend on which other scenes were loaded with it, so a run sharded by scene over any number of
+workers gives the same bytes as one process.
+"""
+from __future__ import annotations
+
+import dataclasses
+import os
+from dataclasses import dataclass
+from itertools import groupby
+from pathlib import Path
+
+import numpy as np
+from nuscenes.nuscenes import NuScenes
+
+from star_vlm.config import BenchConfig
+from star_vlm.data.batch import KeyframeBatch, batch_from_records
+from star_vlm.data.batch_loader import AnnotationIndex, annotation_index, load_batch
+from star_vlm.data.lidar import LidarSource
+from star_vlm.data.loader import SkippedSample, ordered_samples, temporal_tokens
+from star_vlm.data.records import CameraFrame
+from star_vlm.data.tables import open_nuscenes, transform_matrices
+from star_vlm.pipeline import (
+    AnnoQueriesBatch,
+    RadarQueriesBatch,
+    anno_queries_batch,
+    ego_labels_batch,
+    radar_queries_batch,
+)
+from star_vlm.provenance import provenance
+
+
+@dataclass(frozen=True)
+class KeyframeMeta:
+    """What the QA writer needs of one keyframe beyond the arrays: names, image files, tokens."""
+
+    scene_token: str
+    scene_name: str
+    sample_token: str
+    camera: CameraFrame  # the keyframe camera
+    frames: tuple[CameraFrame, ...]  # K temporal frames, oldest first; frames[-1] is `camera`
+    sweep_tokens: tuple[str, ...]  # this keyframe's radar sweeps (keyframe sweep first)
+    sweep_paths: tuple[str, ...]  # their pcd files
+    instance_tokens: tuple[str, ...]  # one per annotation row of this keyframe (batch order)
+
+
+@dataclass(frozen=True)
+class PipelineRun:
+    """Every usable keyframe of a dataroot through the pipeline, and the samples it skipped (with the file)."""
+
+    dataroot: str
+    version: str
+    cfg: BenchConfig
+    batch: KeyframeBatch  # (B keyframes)
+    radar: RadarQueriesBatch
+    anno: AnnoQueriesBatch
+    ego_speed_mps: np.ndarray  # (B,) NaN where the sample has no ego poses to difference
+    keyframes: tuple[KeyframeMeta, ...]  # (B,)
+    skipped: tuple[SkippedSample, ...]  # in sample order
+
+    def __len__(self) -> int:
+        return len(self.keyframes)
+
+    def provenance(self) -> dict:
+        return provenance(self.dataroot, self.version, self.cfg)
+
+
+def scene_groups(pairs: list[tuple[dict, dict]]) -> list[list[tuple[dict, dict]]]:
+    """Consecutive (scene, sample) pairs of the same scene, in order (the shards of a sharded run)."""
+    return [list(g) for _, g in groupby(pairs, key=lambda p: p[0]["token"])]
+
+
+def run_pipeline(dataroot: str | Path, version: str, cfg: BenchConfig = BenchConfig(), *,
+                 nusc: NuScenes | None = None, pairs: list[tuple[dict, dict]] | None = None,
+                 index: AnnotationIndex | None = None) -> PipelineRun:
+    """The pipeline over `pairs` (default: every sample of DATAROOT/VERSION in order), one batch per scene."""
+    nusc = open_nuscenes(dataroot, version) if nusc is None else nusc
+    pairs = ordered_samples(nusc) if pairs is None else pairs
+    index = annotation_index(nusc) if index is None else index
+    parts = [_scene_run(nusc, group, cfg, index, str(dataroot), version) for group in scene_groups(pairs)]
+    return concat_runs(parts, str(dataroot), version, cfg)
+
+
+def _scene_run(nusc: NuScenes, pairs: list, cfg: BenchConfig, index: AnnotationIndex, dataroot: str,
+               version: str) -> PipelineRun:
+    batch, skipped = load_batch(nusc, pairs, cfg, index)
+    scene_of = {s["token"]: sc for sc, s in pairs}
+    radar, anno = radar_queries_batch(batch, cfg, LidarSource(nusc)), anno_queries_batch(batch, cfg)
+    chains = [temporal_tokens(nusc, t, cfg.frames.count, cfg.frames.stride, cfg.frames.at_scene_start)
+              for t in batch.camera_tokens]
+    frames = _camera_frames(nusc, sorted({t for chain in chains for t in chain}))
+    sweep_bounds = np.searchsorted(batch.sweep_keyframe, np.arange(len(batch) + 1))
+    root = nusc.dataroot
+    metas = []
+    for b, (sample_token, cam_token) in enumerate(zip(batch.sample_tokens, batch.camera_tokens)):
+        scene = scene_of[sample_token]
+        sweeps = batch.sweep_tokens[sweep_bounds[b]:sweep_bounds[b + 1]]
+        anns = batch.ann_tokens[anno.offsets[b]:anno.offsets[b + 1]]
+        metas.append(KeyframeMeta(
+            scene_token=scene["token"], scene_name=scene["name"], sample_token=sample_token, camera=frames[cam_token],
+            frames=tuple(frames[t] for t in chains[b]), sweep_tokens=sweeps,
+            sweep_paths=tuple(os.path.join(root, nusc.get("sample_data", t)["filename"]) for t in sweeps),
+            instance_tokens=tuple(nusc.get("sample_annotation", t)["instance_token"] for t in anns)))
+    return PipelineRun(dataroot, version, cfg, batch, radar, anno, ego_labels_batch(batch), tuple(metas),
+                       tuple(skipped))
+
+
+def _camera_frames(nusc: NuScenes, tokens: list[str]) -> dict[str, CameraFrame]:
+    """`loader.camera_frame` of camera sample_data the batch loader has already checked (files, sizes, intrinsics),
+    with every pose and calibration converted in one vectorised pass."""
+    sds = [nusc.get("sample_data", t) for t in tokens]
+    poses = [nusc.get("ego_pose", sd["ego_pose_token"]) for sd in sds]
+    calibs = [nusc.get("calibrated_sensor", sd["calibrated_sensor_token"]) for sd in sds]
+    global_from_ego = transform_matrices(np.array([p["translation"] for p in poses], dtype=float).reshape(-1, 3),
+                                         np.array([p["rotation"] for p in poses], dtype=float).reshape(-1, 4))
+    ego_from_camera = transform_matrices(np.array([c["translation"] for c in calibs], dtype=float).reshape(-1, 3),
+                                         np.array([c["rotation"] for c in calibs], dtype=float).reshape(-1, 4))
+    return {t: CameraFrame(t, os.path.join(nusc.dataroot, sd["filename"]), int(sd["timestamp"]), int(sd["width"]),
+                           int(sd["height"]), np.asarray(c["camera_intrinsic"], dtype=float), ego_from_camera[i],
+                           global_from_ego[i])
+            for i, (t, sd, c) in enumerate(zip(tokens, sds, calibs))}
+
+
+def _offsets(parts: list[np.ndarray]) -> np.ndarray:
+    """Concatenated (B_i + 1,) row offsets."""
+    out, base = [], 0
+    for o in parts:
+        out.append(o[:-1] + base)
+        base += int(o[-1])
+    return np.concatenate(out + [np.array([base], dtype=np.int64)]).astype(np.int64)
+
+
+def _concat(parts: list, shift: dict[str, list[int]]):
+    """Field-wise concatenation of frozen dataclasses (tuples joined, arrays stacked, index fields shifted)."""
+    fields = {}
+    for f in dataclasses.fields(parts[0]):
+        values = [getattr(p, f.name) for p in parts]
+        if dataclasses.is_dataclass(values[0]):
+            fields[f.name] = _concat(values, {})
+        elif isinstance(values[0], tuple):
+            fields[f.name] = tuple(x for v in values for x in v)
+        elif f.name in shift:
+            fields[f.name] = np.concatenate([v + s for v, s in zip(values, shift[f.name])])
+        else:
+            fields[f.name] = np.concatenate(values)
+    return type(parts[0])(**fields)
+
+
+def concat_runs(parts: list[PipelineRun], dataroot: str, version: str, cfg: BenchConfig) -> PipelineRun:
+    """One PipelineRun of consecutive parts (keyframes, sweeps, points and annotations renumbered)."""
+    if not parts:
+        parts = [_scene_run_empty(cfg, dataroot, version)]
+    if len(parts) == 1:
+        return parts[0]
+    b0 = np.cumsum([0] + [len(p.batch) for p in parts[:-1]]).tolist()
+    s0 = np.cumsum([0] + [len(p.batch.sweep_tokens) for p in parts[:-1]]).tolist()
+    batch = _concat([p.batch for p in parts], {"sweep_keyframe": b0, "point_sweep": s0, "ann_keyframe": b0})
+    radar = RadarQueriesBatch(
+        np.concatenate([p.radar.keyframe + b for p, b in zip(parts, b0)]),
+        _concat([p.radar.projected for p in parts], {}), np.concatenate([p.radar.kept for p in parts]),
+        _concat([p.radar.labels for p in parts], {}), _offsets([p.radar.offsets for p in parts]))
+    anno = AnnoQueriesBatch(
+        np.concatenate([p.anno.keyframe + b for p, b in zip(parts, b0)]),
+        _concat([p.anno.queries for p in parts], {}), _offsets([p.anno.offsets for p in parts]))
+    return PipelineRun(dataroot, version, cfg, batch, radar, anno,
+                       np.concatenate([p.ego_speed_mps for p in parts]),
+                       tuple(m for p in parts for m in p.keyframes), tuple(s for p in parts for s in p.skipped))
+
+
+def _scene_run_empty(cfg: BenchConfig, dataroot: str, version: str) -> PipelineRun:
+    batch = batch_from_records([])
+    return PipelineRun(dataroot, version, cfg, batch, radar_queries_batch(batch, cfg), anno_queries_batch(batch, cfg),
+                       np.zeros(0), (), ())

@@ -1,0 +1,121 @@
+"""The HDL-32E sweep against closed-form geometry: ring elevations, point counts, ranges to walls and the ground,
+range noise, motion compensation, moving targets, and the compiled path against the numpy reference."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import lidar_scenes as ls
+from simradar.config import DEFAULT_CONFIG, load_sim_config
+from simradar.lidar.model import simulate_sweep
+from simradar.world import KIND_EGO, KIND_GROUND, KIND_NO_RETURN, KIND_SCENERY, KIND_VEHICLE
+
+LIDAR = load_sim_config(DEFAULT_CONFIG).rig.lidar
+HDL32E_ELEVATIONS_DEG = -30.67 + np.arange(32) * (41.34 / 31)  # datasheet: +10.67 to -30.67 deg, 1.33 deg apart
+
+
+def _sweep(snap, lidar=LIDAR, seed=0, **kw):
+    return simulate_sweep(snap, lidar, np.random.default_rng(seed), **kw)
+
+
+def test_rings_have_the_hdl32e_elevations_and_one_point_per_firing():
+    sweep = _sweep(ls.snapshot(scenery=ls.room()), ls.quiet(LIDAR))
+    ring = sweep.points[:, 4].astype(int)
+    assert np.array_equal(np.bincount(ring), np.full(32, sweep.firings))  # every firing fires all 32 beams
+    assert np.array_equal(ring, np.tile(np.arange(32), sweep.firings))  # firing-major, as real .pcd.bin files
+    # Static ego: each point is direction x range in the sensor frame, so its elevation is the beam's.
+    xyz = sweep.points[:, :3].astype(float)
+    lit = sweep.kind != KIND_NO_RETURN
+    elevation = np.degrees(np.arctan2(xyz[:, 2], np.hypot(xyz[:, 0], xyz[:, 1])))
+    assert lit.mean() > 0.99
+    assert np.abs(elevation[lit] - HDL32E_ELEVATIONS_DEG[ring[lit]]).max() < 1e-3
+
+
+def test_firings_per_sweep_follow_the_hdl32e_firing_cycle():
+    # 46.08 us per firing cycle: 1,085 firings in 50 ms; v1.0-mini keyframes hold 1,075-1,088 (34,400-34,816 points).
+    counts = np.array([_sweep(ls.snapshot(), seed=s).firings for s in range(40)])
+    assert counts.min() >= 1078 and counts.max() <= 1092 and abs(counts.mean() - 1085) < 1.0
+    assert counts.std() > 0.3  # the motor speed jitters
+
+
+def test_ranges_to_the_walls_and_the_ground_are_exact():
+    lidar = ls.quiet(LIDAR)
+    sweep = _sweep(ls.snapshot(scenery=ls.room()), lidar)
+    rot, origin = ls.lidar_to_ego(lidar)
+    ring = sweep.points[:, 4].astype(int)
+    firing = np.arange(len(sweep)) // 32
+    az = np.radians(lidar.start_azimuth_deg) - 2 * np.pi * firing / sweep.firings
+    el = np.radians(HDL32E_ELEVATIONS_DEG[ring])
+    d = np.stack([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)], -1) @ rot.T  # ego frame
+    with np.errstate(divide="ignore"):
+        t_ground = np.where(d[:, 2] < 0, -origin[2] / d[:, 2], np.inf)
+        t_walls = np.stack([(np.sign(d[:, i]) * ls.WALL_M - origin[i]) / d[:, i] for i in (0, 1)]).min(axis=0)
+    ground = sweep.kind == KIND_GROUND
+    walls = sweep.kind == KIND_SCENERY
+    assert ground.sum() > 10_000 and walls.sum() > 10_000
+    np.testing.assert_allclose(sweep.range_m[ground], t_ground[ground], rtol=0, atol=1e-6)
+    np.testing.assert_allclose(sweep.range_m[walls], t_walls[walls], rtol=0, atol=1e-6)
+    assert (t_ground[walls] >= t_walls[walls] - 1e-9).all() and (t_walls[ground] >= t_ground[ground] - 1e-9).all()
+
+
+def test_range_noise_is_two_centimetres():
+    sweep = _sweep(ls.snapshot(scenery=ls.room()))  # static ego: |xyz| is the measured range
+    lit = (sweep.kind == KIND_SCENERY) | (sweep.kind == KIND_GROUND)
+    error = np.linalg.norm(sweep.points[lit, :3].astype(float), axis=1) - sweep.range_m[lit]
+    assert abs(error.mean()) < 1e-3 and error.std() == pytest.approx(0.02, rel=0.05)
+
+
+def test_lowest_rings_hit_the_ego_roof_as_in_nuscenes():
+    sweep = _sweep(ls.snapshot(scenery=ls.room()))
+    ring = sweep.points[:, 4].astype(int)
+    roof = sweep.kind == KIND_EGO
+    # The real scene-0061 sweep: rings 0-3 on the roof at 0.5-0.9 m, ring 4 and up on the ground from 4 m; the
+    # roof here is a box, so the rings above 3 still meet its corners at some azimuths.
+    assert roof[ring <= 2].all() and roof[ring == 3].mean() > 0.9 and not roof[ring >= 10].any()
+    assert (sweep.range_m[roof] < 1.0).all() and (sweep.body[roof] == -1).all()
+
+
+def test_motion_compensation_puts_static_points_where_they_are_at_the_sweep_time():
+    speed = 20.0
+    lidar = ls.quiet(LIDAR)
+    sweep = _sweep(ls.snapshot(scenery=ls.room(), speed_mps=speed), lidar)
+    rot, origin = ls.lidar_to_ego(lidar)
+    ego_xyz = sweep.points[:, :3].astype(float) @ rot.T + origin  # the ego frame at the sweep time = global here
+    front = sweep.body == 0  # the wall at x = +20 m
+    assert front.sum() > 1000
+    np.testing.assert_allclose(ego_xyz[front, 0], ls.WALL_M, atol=1e-4)  # on the wall plane
+    # A no-return is the sensor at its firing: speed x (time before the sweep timestamp) behind the sensor now.
+    firing = np.arange(len(sweep)) // 32
+    before_s = (sweep.firings - 1 - firing) / sweep.firings / lidar.rate_hz
+    empty = _sweep(ls.snapshot(speed_mps=speed), lidar)
+    sky = empty.kind == KIND_NO_RETURN
+    assert sky.sum() > 5000
+    np.testing.assert_allclose(np.linalg.norm(empty.points[sky, :3], axis=1), speed * before_s[sky], atol=1e-5)
+
+
+def test_a_moving_car_is_seen_where_it_was_at_each_firing():
+    v = 15.0  # receding along +x from x = 10 m (rear face at 10 - 2.25 = 7.75 m at the sweep time)
+    car = ls.boxes([dict(id="car", center=(10.0, 0.0, 0.75), velocity=(v, 0.0, 0.0))])
+    lidar = ls.quiet(LIDAR)
+    sweep = _sweep(ls.snapshot(vehicles=car), lidar)
+    rot, origin = ls.lidar_to_ego(lidar)
+    ego_xyz = sweep.points[:, :3].astype(float) @ rot.T + origin
+    firing = np.arange(len(sweep)) // 32
+    before_s = (sweep.firings - 1 - firing) / sweep.firings / lidar.rate_hz
+    rear = (sweep.kind == KIND_VEHICLE) & (np.abs(ego_xyz[:, 1]) < 0.8) & (ego_xyz[:, 2] > 0.1) & (ego_xyz[:, 2] < 1.45)  # rear face
+    assert rear.sum() > 30 and sweep.body[rear].tolist() == [0] * rear.sum()
+    np.testing.assert_allclose(ego_xyz[rear, 0], 7.75 - v * before_s[rear], atol=1e-4)
+
+
+def test_compiled_path_matches_the_numpy_reference():
+    from simradar.lidar import fast
+
+    if not fast.AVAILABLE:
+        pytest.skip("numba not installed")
+    cars = ls.boxes([dict(id=f"car{i}", center=(8.0 + 6 * i, -3.0 + 2 * i, 0.75), yaw=0.3 * i,
+                          velocity=(5.0 * i, 1.0, 0.0)) for i in range(4)])
+    snap = ls.snapshot(vehicles=cars, scenery=ls.room(), speed_mps=12.0)
+    a, b = _sweep(snap, seed=3, use_numba=False), _sweep(snap, seed=3, use_numba=True)
+    assert a.firings == b.firings and np.array_equal(a.kind, b.kind) and np.array_equal(a.body, b.body)
+    np.testing.assert_allclose(a.points, b.points, atol=1e-4)
+    np.testing.assert_allclose(a.range_m, b.range_m, atol=1e-9)
