@@ -21,8 +21,8 @@ totals (total stage time / total JPEG time: the amortised cost). The goal is sen
   - every other scenario given by --scenarios (default: configs/sim/urban.yaml where it exists), its cost per
     camera frame and its ratio to the first scenario's (issue 8: urban within 1.5x of highway);
   - the lidar per camera frame with the rig's lidar enabled (where the rig has a lidar section; issue 9: <= 1x);
-  - the whole `simradar generate` process of one --process-seconds scene per camera frame, interpreter start-up
-    (`python -c pass`) taken off (goal <= 6x), and the share of it that the imports take.
+  - the whole `simradar generate` process of one --process-seconds scene per camera frame, in CPU seconds (the
+    wall time too), interpreter start-up (`python -c pass`) taken off (goal <= 6x), and the imports' share.
 Peak memory is measured in fresh processes running `generate()` on a short and a long episode (tracemalloc peak
 and ru_maxrss) to show that it does not grow with the episode length.
 
@@ -263,24 +263,31 @@ def _frame_ms(windows: list[dict], warmup: int) -> float:
 
 
 def whole_process(config_path: Path, seconds: float, jpeg_s: float) -> dict:
-    """Wall time of `simradar generate` of one scene of `seconds` in a fresh process, less an empty interpreter's
-    start-up, per camera frame, over `jpeg_s` (the median JPEG encode of this run); and its imports' share."""
-    def wall(cmd: list[str]) -> float:
+    """`simradar generate` of one scene of `seconds` in a fresh process, less an empty interpreter's start-up, per
+    camera frame, over `jpeg_s` (the median JPEG encode of this run); and its imports' share. The ratio uses the
+    process's CPU seconds (user + system): on a shared machine its wall time also counts the other processes' turns
+    (both are recorded)."""
+    def run(cmd: list[str]) -> tuple[float, float]:
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
         start = time.perf_counter()
         subprocess.run(cmd, check=True, capture_output=True)
-        return time.perf_counter() - start
+        wall = time.perf_counter() - start
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
 
-    startup_s = min(wall([sys.executable, "-c", "pass"]) for _ in range(3))
+    startup_wall, startup_cpu = min(run([sys.executable, "-c", "pass"]) for _ in range(3))
     imports = "import simradar.cli, simradar.generate, simradar.camera.render, simradar.radar.model, " \
               "simradar.traffic.simulation, simradar.export.scene_writer"
-    imports_s = min(wall([sys.executable, "-c", imports]) for _ in range(2)) - startup_s
+    imports_cpu = min(run([sys.executable, "-c", imports])[1] for _ in range(2)) - startup_cpu
     config = load_sim_config(config_path, ["scenes=1", f"scene_seconds={seconds}"])
     frames = len(scene_plan(config, 0).camera_timestamps_us)
     with tempfile.TemporaryDirectory() as tmp:
-        wall_s = wall([sys.executable, "-m", "simradar.cli", "generate", "--config", str(config_path), "--out",
-                       str(Path(tmp) / "sim"), "--scenes", "1", "--seconds", str(seconds), "--no-progress"])
-    return {"scene_seconds": seconds, "camera_frames": frames, "wall_s": wall_s, "startup_s": startup_s,
-            "imports_s": imports_s, "ratio": (wall_s - startup_s) / (frames * jpeg_s)}
+        wall_s, cpu_s = run([sys.executable, "-m", "simradar.cli", "generate", "--config", str(config_path), "--out",
+                             str(Path(tmp) / "sim"), "--scenes", "1", "--seconds", str(seconds), "--no-progress"])
+    return {"scene_seconds": seconds, "camera_frames": frames, "wall_s": wall_s, "cpu_s": cpu_s,
+            "startup_wall_s": startup_wall, "startup_cpu_s": startup_cpu, "imports_cpu_s": imports_cpu,
+            "ratio": (cpu_s - startup_cpu) / (frames * jpeg_s),
+            "wall_ratio": (wall_s - startup_wall) / (frames * jpeg_s)}
 
 
 def memory_child(config_path: Path, seconds: float) -> dict:
@@ -337,9 +344,10 @@ def print_table(result: dict) -> None:
     if result["process"] is not None:
         pr = result["process"]
         print(f"whole `simradar generate` of one {pr['scene_seconds']:g} s scene ({pr['camera_frames']} camera "
-              f"frames): {pr['wall_s']:.2f} s - {pr['startup_s']:.2f} s interpreter start-up = {pr['ratio']:.2f}x "
-              f"JPEG per camera frame (goal <= {GOAL_PROCESS_RATIO}x): "
-              f"{'met' if pr['ratio'] <= GOAL_PROCESS_RATIO else 'NOT met'}; imports {pr['imports_s']:.2f} s of it")
+              f"frames): {pr['cpu_s']:.2f} CPU s - {pr['startup_cpu_s']:.2f} s interpreter start-up = "
+              f"{pr['ratio']:.2f}x JPEG per camera frame (goal <= {GOAL_PROCESS_RATIO}x): "
+              f"{'met' if pr['ratio'] <= GOAL_PROCESS_RATIO else 'NOT met'}; imports {pr['imports_cpu_s']:.2f} s of "
+              f"it; wall {pr['wall_s']:.2f} s ({pr['wall_ratio']:.2f}x)")
     for m in result["memory"]:
         print(f"episode {m['seconds']:>5.1f} s: tracemalloc peak {m['tracemalloc_peak_mib']:.1f} MiB, "
               f"maxrss {m['maxrss_mib']:.1f} MiB, wall {m['wall_s']:.1f} s")

@@ -33,6 +33,7 @@ PARAMETERS: dict[str, tuple[float, float]] = {
     "azimuth_noise_deg": (0.0, 2.0),
     "reference_snr_db": (-10.0, 20.0),
     "clutter_rate_per_sweep": (0.0, 20.0),
+    "clutter_rcs_mean_dbsm": (-10.0, 10.0),
     "ghost_probability": (0.0, 1.0),
     "underbody_probability": (0.0, 1.0),
     # quality-field models (simradar/radar/fields.py)
@@ -47,7 +48,7 @@ PARAMETERS: dict[str, tuple[float, float]] = {
     "azimuth_rms_snr_scale": (0.0, 5.0),
     "velocity_rms_snr_scale_mps": (0.0, 2.0),
 }
-# The radar-file statistics (what a folder of loose real pcds and a size list give; `--statistics raw`).
+# The radar-file statistics (what a folder of loose real pcds and a size list give): `--statistics raw`.
 RAW_FILE_STATISTICS = (
     "radar.keyframe_raw_count", "radar.keyframe_at_cap", "radar.raw.range_m", "radar.raw.rcs_dbsm",
     "radar.raw.default_filter", "radar.raw.invalid_state", "radar.raw.ambig_state", "radar.raw.dyn_prop",
@@ -96,6 +97,14 @@ def read_target(path: str | Path, statistics: tuple[str, ...] = DEFAULT_STATISTI
     if not samples.is_file():
         raise CalibrationError(f"{path}: real-side samples file {samples} not found")
     return Target(path, samples, data["config"], tuple(statistics))
+
+
+def expand_statistics(statistics: tuple[str, ...]) -> tuple[str, ...]:
+    """The statistic names, with the name 'raw' standing for RAW_FILE_STATISTICS (a loose-pcd target)."""
+    out: list[str] = []
+    for name in statistics:
+        out += RAW_FILE_STATISTICS if name == "raw" else [name]
+    return tuple(dict.fromkeys(out))
 
 
 def export_overrides(target: Target) -> list[str]:
@@ -218,6 +227,7 @@ def calibrate(config_path: str | Path, target_path: str | Path, names: list[str]
               compare_program: tuple[str, ...] = COMPARE_PROGRAM) -> Evaluation:
     """Fit `names` to the target; write the fitted rig YAML to `out` and the history to WORK/calibration.json."""
     box = parameter_bounds(names, bounds)
+    statistics = expand_statistics(statistics)
     if budget < 1 or grid_points < 2:
         raise ConfigError(f"calibrate: budget must be >= 1 and grid points >= 2, got {budget}, {grid_points}")
     target = read_target(target_path, statistics)

@@ -162,7 +162,8 @@ def generate(config: SimConfig, root: Path, resume: bool = False, overwrite: boo
         else:
             from simradar.parallel import Backend, generate_sharded
 
-            backend = Backend(workers, ray_address)
-            generate_sharded(root, config, fragments, backend, lambda i: bar.update(frames[i]))
+            with Backend(workers, ray_address) as backend:
+                generate_sharded(root, config, fragments, backend, lambda i: bar.update(frames[i]))
+            remove_temp_files(root)  # what a worker killed mid-write left (its scene was rerun)
     assemble(root, config, config.scenes)
     return GenerateResult(root, tuple(todo), config.scenes)

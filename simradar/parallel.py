@@ -19,7 +19,6 @@ from __future__ import annotations
 import multiprocessing
 import pickle
 from collections import deque
-from dataclasses import dataclass
 from multiprocessing.connection import wait
 from pathlib import Path
 from typing import Any, Callable, Iterable, Iterator
@@ -28,19 +27,31 @@ from simradar.errors import SimulationInputError
 
 MAX_ATTEMPTS = 3  # runs of one task before a local run gives up (a task that keeps killing its worker)
 CHUNK_PER_WORKER = 2  # scenes per worker in each chunk: bounds the snapshots held between the passes
+WORKER_PRELOAD = ("simradar.parallel", "simradar.generate", "simradar.camera.render", "simradar.radar.model",
+                  "simradar.traffic.simulation", "simradar.export.scene_writer", "simradar.lidar.model")
 
 
 class WorkerLostError(RuntimeError):
     """A task killed its worker MAX_ATTEMPTS times."""
 
 
-@dataclass(frozen=True)
 class Backend:
     """Where tasks run: `workers` local processes, or the Ray cluster at `ray_address` ('auto': the running one,
-    'local': a new one in this process with `workers` CPUs)."""
+    'local': a new one in this process with `workers` CPUs). A context manager: the local workers live until exit."""
 
-    workers: int = 1
-    ray_address: str | None = None
+    def __init__(self, workers: int = 1, ray_address: str | None = None) -> None:
+        self.workers, self.ray_address = workers, ray_address
+        self._pool: LocalPool | None = None
+
+    def __enter__(self) -> "Backend":
+        if self.ray_address is None:
+            self._pool = LocalPool(self.workers)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self._pool is not None:
+            self._pool.close()
+            self._pool = None
 
     def concurrency(self) -> int:
         """Tasks that run at once: the local workers, or the Ray cluster's CPUs (unless `workers` says fewer)."""
@@ -54,7 +65,9 @@ class Backend:
         """(position, fn(*items[position])) as tasks finish, in any order."""
         if self.ray_address is not None:
             return _map_ray(fn, items, self.ray_address)
-        return _map_local(fn, items, self.workers)
+        if self._pool is None:
+            raise RuntimeError("Backend.map outside `with Backend(...)`")
+        return self._pool.map(fn, items)
 
 
 # ---- the two passes --------------------------------------------------------------------------------------------
@@ -123,6 +136,10 @@ def _serve(conn) -> None:
     """Worker loop: receive (fn, args), send ('ok', result) or ('error', exception, traceback text)."""
     import traceback
 
+    import cv2
+
+    cv2.setNumThreads(1)  # one scene per core: OpenCV's own threads would only contend with the other workers
+
     while True:
         task = conn.recv()
         if task is None:
@@ -153,20 +170,33 @@ class _Slot:
         self.conn.close()
 
 
-def _map_local(fn: Callable, items: list[tuple], workers: int) -> Iterator[tuple[int, Any]]:
-    """Run fn(*item) in `workers` spawned processes, one task per worker at a time; a task whose worker dies is
-    rerun on a fresh worker (each worker is told its task directly, so the parent always knows what was lost)."""
-    context = multiprocessing.get_context("spawn")  # no fork of a parent holding threads (tqdm, OpenCV)
-    queue, attempts = deque(range(len(items))), [0] * len(items)
-    slots = [_Slot(context) for _ in range(min(workers, len(items)))]
+class LocalPool:
+    """`workers` worker processes kept for the whole run (their caches, such as the camera constants, with them).
 
-    def assign(slot: _Slot) -> None:
-        slot.position = queue.popleft() if queue else None
-        if slot.position is not None:
-            attempts[slot.position] += 1
-            slot.conn.send((fn, items[slot.position]))
+    One task per worker at a time, each told to its worker directly, so the parent always knows what a dead
+    worker was doing: that task is rerun on a fresh worker (MAX_ATTEMPTS runs at most). Workers fork from a server
+    process that imported the simulator once (not from this parent, which may hold threads: tqdm, OpenCV)."""
 
-    try:
+    def __init__(self, workers: int) -> None:
+        self._context = multiprocessing.get_context("forkserver")
+        self._context.set_forkserver_preload(list(WORKER_PRELOAD))
+        self._slots = [_Slot(self._context) for _ in range(workers)]
+
+    def close(self) -> None:
+        for slot in self._slots:
+            slot.stop()
+
+    def map(self, fn: Callable, items: list[tuple]) -> Iterator[tuple[int, Any]]:
+        """(position, fn(*items[position])) as tasks finish."""
+        queue, attempts = deque(range(len(items))), [0] * len(items)
+        slots = self._slots
+
+        def assign(slot: _Slot) -> None:
+            slot.position = queue.popleft() if queue else None
+            if slot.position is not None:
+                attempts[slot.position] += 1
+                slot.conn.send((fn, items[slot.position]))
+
         for slot in slots:
             assign(slot)
         while any(s.position is not None for s in slots):
@@ -183,25 +213,23 @@ def _map_local(fn: Callable, items: list[tuple], workers: int) -> Iterator[tuple
                         message = None
                 if message is None:  # the worker died with this task
                     lost = slot.position
+                    slot.stop()
+                    slots[k] = slot = _Slot(self._context)
                     if attempts[lost] >= MAX_ATTEMPTS:
                         raise WorkerLostError(f"task {lost} of {fn.__name__} killed its worker {attempts[lost]} "
                                               "times")
-                    slot.stop()
                     queue.appendleft(lost)
-                    slots[k] = slot = _Slot(context)
                     assign(slot)
                     continue
                 if message[0] == "error":
                     _, exc, text = message
+                    slot.position = None
                     if isinstance(exc, SimulationInputError):
                         raise exc
                     raise RuntimeError(f"{fn.__name__} failed in a worker:\n{text}") from exc
                 position = slot.position
                 assign(slot)
                 yield position, message[1]
-    finally:
-        for slot in slots:
-            slot.stop()
 
 
 # ---- Ray -------------------------------------------------------------------------------------------------------

@@ -12,7 +12,7 @@ import sys
 from star_vlm.errors import StarVLMError
 from typedyaml import ConfigError
 
-COMMANDS = ("run", "bench", "audit", "train", "eval", "score", "compare", "stress", "tad")
+COMMANDS = ("run", "bench", "audit", "train", "eval", "score", "compare", "stress", "tad", "experiment")
 
 
 def _load(name: str):

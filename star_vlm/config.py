@@ -55,11 +55,11 @@ class LidarNeighboursParams(StrictModel):
 class LidarDepthParams(StrictModel):
     """Filter `lidar_depth`: z-test of each radar point against the nearest lidar depth around its pixel."""
 
-    sweeps: int = pydantic.Field(5, ge=1, le=20)  # keyframe lidar sweep + (sweeps - 1) earlier ones (RC-PDA style)
-    move_with_boxes: bool = True  # carry lidar points inside annotated boxes with the box velocity to the camera time
-    window_px: float = pydantic.Field(4.0, gt=0.0)  # half-size of the square around the radar pixel
-    depth_margin_m: float = pydantic.Field(2.0, ge=0.0)  # occluded if the nearest lidar depth is closer by more
-    min_lidar_points: int = pydantic.Field(2, ge=1)  # fewer lidar points in the window than this: no verdict, kept
+    sweeps: int = pydantic.Field(1, ge=1, le=20)  # keyframe lidar sweep + (sweeps - 1) earlier ones (RC-PDA style)
+    move_with_boxes: bool = False  # carry lidar points inside annotated boxes with the box velocity to the camera time
+    window_px: float = pydantic.Field(8.0, gt=0.0)  # half-size of the square around the radar pixel
+    depth_margin_m: float = pydantic.Field(4.0, ge=0.0)  # a lidar point nearer than radar depth - margin is "closer"
+    min_lidar_points: int = pydantic.Field(2, ge=1)  # occluded when at least this many closer lidar points
 
 
 class BoxesParams(StrictModel):

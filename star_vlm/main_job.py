@@ -47,6 +47,7 @@ class SimStep(StrictModel):
     scenes: int = pydantic.Field(8, gt=0)
     scene_seconds: float = pydantic.Field(12.0, gt=0)
     seed: int = 0
+    workers: int = pydantic.Field(1, ge=1)  # scenes simulated at once (simradar generate --workers)
     overrides: tuple[str, ...] = ()
 
 
@@ -76,11 +77,13 @@ class RunConfig(StrictModel):
 
     @pydantic.model_validator(mode="after")
     def _check(self) -> "RunConfig":
-        names = [s.name for s in self.sim]
+        names, seeds = [s.name for s in self.sim], [s.seed for s in self.sim]
         if not names:
             raise ValueError("sim: at least one dataset")
         if len(set(names)) != len(names):
             raise ValueError(f"sim: dataset names must be unique, got {names}")
+        if len(set(seeds)) != len(seeds):  # simradar draws the tokens, and so the QA ids, from the seed
+            raise ValueError(f"sim: each dataset needs its own seed (tokens are drawn from it), got {seeds}")
         return self
 
 
@@ -113,7 +116,7 @@ def simulate(cfg: SimStep, data_dir: Path) -> None:
     continues where it stopped)."""
     cmd = [sys.executable, "-m", "simradar.cli", "generate", "--config", str(_resolve(cfg.config)),
            "--out", str(data_dir), "--scenes", str(cfg.scenes), "--seconds", str(cfg.scene_seconds),
-           "--seed", str(cfg.seed)]
+           "--seed", str(cfg.seed), "--workers", str(cfg.workers)]
     for item in cfg.overrides:
         cmd += ["--set", item]
     if (data_dir / ".simradar").exists():

@@ -19,7 +19,7 @@ from nuscenes.nuscenes import NuScenes
 
 from star_vlm.config import BenchConfig
 from star_vlm.data.batch import KeyframeBatch, batch_from_records
-from star_vlm.data.batch_loader import AnnotationIndex, annotation_index, load_batch
+from star_vlm.data.batch_loader import AnnotationIndex, Files, annotation_index, load_batch
 from star_vlm.data.lidar import LidarSource
 from star_vlm.data.loader import SkippedSample, ordered_samples, temporal_tokens
 from star_vlm.data.records import CameraFrame
@@ -76,18 +76,21 @@ def scene_groups(pairs: list[tuple[dict, dict]]) -> list[list[tuple[dict, dict]]
 
 def run_pipeline(dataroot: str | Path, version: str, cfg: BenchConfig = BenchConfig(), *,
                  nusc: NuScenes | None = None, pairs: list[tuple[dict, dict]] | None = None,
-                 index: AnnotationIndex | None = None) -> PipelineRun:
-    """The pipeline over `pairs` (default: every sample of DATAROOT/VERSION in order), one batch per scene."""
+                 index: AnnotationIndex | None = None, files: Files | None = None) -> PipelineRun:
+    """The pipeline over `pairs` (default: every sample of DATAROOT/VERSION in order), one batch per scene.
+
+    nusc, index and files (the folder listings): per-dataroot state a caller running many shards opens once."""
     nusc = open_nuscenes(dataroot, version) if nusc is None else nusc
     pairs = ordered_samples(nusc) if pairs is None else pairs
     index = annotation_index(nusc) if index is None else index
-    parts = [_scene_run(nusc, group, cfg, index, str(dataroot), version) for group in scene_groups(pairs)]
+    files = Files(nusc.dataroot) if files is None else files
+    parts = [_scene_run(nusc, group, cfg, index, files, str(dataroot), version) for group in scene_groups(pairs)]
     return concat_runs(parts, str(dataroot), version, cfg)
 
 
-def _scene_run(nusc: NuScenes, pairs: list, cfg: BenchConfig, index: AnnotationIndex, dataroot: str,
+def _scene_run(nusc: NuScenes, pairs: list, cfg: BenchConfig, index: AnnotationIndex, files: Files, dataroot: str,
                version: str) -> PipelineRun:
-    batch, skipped = load_batch(nusc, pairs, cfg, index)
+    batch, skipped = load_batch(nusc, pairs, cfg, index, files)
     scene_of = {s["token"]: sc for sc, s in pairs}
     radar, anno = radar_queries_batch(batch, cfg, LidarSource(nusc)), anno_queries_batch(batch, cfg)
     chains = [temporal_tokens(nusc, t, cfg.frames.count, cfg.frames.stride, cfg.frames.at_scene_start)

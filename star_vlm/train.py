@@ -54,25 +54,46 @@ def task_pools(cfg: TrainConfig) -> dict[str, list[QARecord]]:
     return pools
 
 
+def point_key(record: QARecord) -> str:
+    """The queried point of a record: its id without the task suffix (the motion and the radial-velocity
+    questions of one point share it)."""
+    return record.id.rsplit("/", 1)[0]
+
+
+def motion_classes(pools: dict[str, list[QARecord]], task: str) -> dict[str, list[QARecord]]:
+    """{'moving', 'static'}: the records of `task`, by the motion label of the same point (for radial velocity:
+    the point's motion question; points without one count as static)."""
+    if task == "motion":
+        return {label: [r for r in pools["motion"] if r.label == label] for label in ("moving", "static")}
+    moving = {point_key(r) for r in pools.get("motion", []) if r.label == "moving"}
+    by_class: dict[str, list[QARecord]] = {"moving": [], "static": []}
+    for r in pools[task]:
+        by_class["moving" if point_key(r) in moving else "static"].append(r)
+    return by_class
+
+
 def sample_sequence(pools: dict[str, list[QARecord]], cfg: TrainConfig, n: int) -> list[QARecord]:
     """`n` records: a task drawn by the mixture shares, then a record uniformly from that task (seeded).
 
-    With `data.balance_motion`, a motion record is drawn from 'moving' (probability `data.moving_share`) or
-    'static' first, so a majority class (static scenery dominates radar returns) cannot be learnt as a constant
-    answer.
+    With `data.balance_motion`, a motion record (and, with `data.balance_velocity`, a radial-velocity record, by
+    the motion label of its point) is drawn from 'moving' (probability `data.moving_share`) or 'static' first, so
+    the majority (static scenery dominates radar returns, and its one radial velocity, minus the ego speed) cannot
+    be learnt as a constant answer.
     """
     tasks = list(pools)
     shares = np.array([getattr(cfg.data.mixture, t) for t in tasks], dtype=float)
     cdf = np.cumsum(shares / shares.sum())
     u = np.random.default_rng(cfg.seed).random((n, 2))  # row i does not depend on n: longer runs extend shorter ones
     drawn = np.minimum(np.searchsorted(cdf, u[:, 0], side="right"), len(tasks) - 1)
-    classes = {label: [r for r in pools.get("motion", []) if r.label == label] for label in ("moving", "static")}
-    balance = cfg.data.balance_motion and all(classes.values())
+    balanced = {t: motion_classes(pools, t) for t in tasks
+                if (t == "motion" and cfg.data.balance_motion)
+                or (t == "radial_velocity" and cfg.data.balance_velocity and "motion" in pools)}
+    balanced = {t: c for t, c in balanced.items() if all(c.values())}
     out = []
     for t, v in zip(drawn, u[:, 1]):
         pool = pools[tasks[t]]
-        if balance and tasks[t] == "motion":
-            m = cfg.data.moving_share
+        if tasks[t] in balanced:
+            classes, m = balanced[tasks[t]], cfg.data.moving_share
             pool, v = (classes["moving"], v / m) if v < m else (classes["static"], (v - m) / (1 - m))
         out.append(pool[min(int(v * len(pool)), len(pool) - 1)])
     return out

@@ -35,7 +35,8 @@ class DataSettings(StrictModel):
     sources: tuple[Literal["radar", "anno", "ego"], ...] = ("radar",)
     mixture: TaskMixture = TaskMixture()
     balance_motion: bool = False  # draw motion records by class first (see moving_share)
-    moving_share: float = pydantic.Field(0.5, gt=0, lt=1)  # with balance_motion: share of 'moving' motion draws
+    balance_velocity: bool = False  # draw radial-velocity records by the motion class of their point too
+    moving_share: float = pydantic.Field(0.5, gt=0, lt=1)  # with balance_*: share of 'moving' draws
     max_frames: int = pydantic.Field(2, ge=1)  # last K frames of each record (keyframe last)
     min_pixels: int = pydantic.Field(32 * 32, ge=1)  # per frame, after resizing
     max_pixels: int = pydantic.Field(128 * 128, ge=1)

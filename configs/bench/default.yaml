@@ -24,11 +24,11 @@ filter:                  # radar occlusion filter (docs/FILTERS.md); name select
     range_far_m: 100.0
     agree_fraction: 0.5
     sweeps: 1
-  lidar_depth:           # z-test against accumulated lidar depth
-    sweeps: 5
-    move_with_boxes: true
-    window_px: 4.0
-    depth_margin_m: 2.0
+  lidar_depth:           # z-test against (accumulated) lidar depth, ground removed
+    sweeps: 1            # > 1: accumulate earlier sweeps (RC-PDA style); measured no better here (docs/FILTERS.md)
+    move_with_boxes: false
+    window_px: 8.0
+    depth_margin_m: 4.0
     min_lidar_points: 2
   boxes:                 # ray from the camera enters an annotated box the point is not on
     depth_margin_m: 2.0

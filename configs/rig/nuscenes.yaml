@@ -36,8 +36,8 @@ radar:
   - {half_angle_deg: 60.0, max_range_m: 20.0, gain_db: -12.0, range_resolution_m: 0.39, azimuth_resolution_deg: 12.3}
   min_range_m: 0.25
   beam_edge_loss_db: 3.0
-  sidelobe_margin_deg: 3.0
-  sidelobe_loss_db: 15.0
+  sidelobe_margin_deg: 5.0
+  sidelobe_loss_db: 12.0
   ground_reflection_coefficient: 0.4
   wavelength_m: 0.0039
   reference_snr_db: 5.0
@@ -65,8 +65,8 @@ radar:
   velocity_resolution_mps: 0.25
   rcs_resolution_dbsm: 0.5
   rcs_limits_dbsm: [-64.0, 63.5]
-  clutter_rate_per_sweep: 3.0
-  clutter_rcs_mean_dbsm: -4.0
+  clutter_rate_per_sweep: 100.0  # simradar calibrate vs the real reference (urban, see docs/SIM_TO_REAL.md)
+  clutter_rcs_mean_dbsm: 1.0  # simradar calibrate vs the real reference
   clutter_rcs_std_db: 4.0
   clutter_velocity_std_mps: 0.1
   ghost_probability: 0.15
@@ -76,18 +76,19 @@ radar:
   crossing_angle_deg: 60.0
   stationary_candidate_probability: 0.2
   weak_candidate_probability: 0.5
-  stopped_label_probability: 0.5
+  stopped_label_probability: 0.1
   dyn_prop_error_rate: 0.01
   low_rcs_threshold_dbsm: 0.0
   child_margin_db: 10.0
+  interference_cells: 2.0
   ghost_invalid_probability: 0.1
-  ambiguity_snr_db: 9.0
+  ambiguity_snr_db: 12.0
   position_rms_floor_m: 0.65
   range_rms_snr_scale: 2.0
   azimuth_rms_floor_deg: 0.8
   azimuth_rms_snr_scale: 1.0
-  velocity_rms_floor_mps: 0.3
-  velocity_rms_snr_scale_mps: 0.5
+  velocity_rms_floor_mps: 0.29
+  velocity_rms_snr_scale_mps: 1.0
   lateral_velocity_rms_code: 3
 
 # Velodyne HDL-32E as nuScenes LIDAR_TOP (see simradar/lidar/config.py for each parameter's meaning and unit).

@@ -14,7 +14,7 @@ sim:
     config: configs/sim/urban.yaml
     scenes: 4
     scene_seconds: 12.0
-    seed: 0
+    seed: 1                               # its own seed: tokens (and so QA ids) are drawn from the seed
     overrides:
       - export.camera_frames=keyframes_and_previous
       - export.frames_before_keyframe=3

@@ -27,8 +27,9 @@ data:
   qa_files: [bench/qa_radar.jsonl, bench/qa_ego.jsonl]
   split: train
   sources: [radar, anno, ego]
-  mixture: {motion: 0.4, radial_velocity: 0.4, ego_velocity: 0.2}
+  mixture: {motion: 0.3, radial_velocity: 0.5, ego_velocity: 0.2}
   balance_motion: true   # radar motion labels are ~80% static: without balancing the model answers 'static' always
+  balance_velocity: true # the same for radial velocity: else the static points' -v_ego cos(az) is learnt as a constant
   moving_share: 0.4
   max_frames: 2          # last two frames (the keyframe with the arrow last)
   min_pixels: 4096
@@ -46,9 +47,9 @@ optim:
   min_lr_ratio: 0.1
   batch_size: 16
   grad_accum_steps: 1
-  max_steps: 1200
+  max_steps: 1500
   max_grad_norm: 1.0
-save_every_steps: 300
+save_every_steps: 500
 keep_checkpoints: 1
 log_every_steps: 10
 resume: true

@@ -1,9 +1,10 @@
 """Ray casting against the ground plane z = 0 and oriented boxes that move during the sweep (global frame).
 
 Rays are grouped by firing: firing k has one origin and one time; each box is placed at its pose at that time
-(constant velocity and yaw rate over the sweep). A box is tested only against the firings and beams whose
-directions can reach it (a conservative cull from its bounding circle, the sweep's motion and the mount tilt), so
-the work grows with the number of rays that land near boxes, not with rays x boxes.
+(constant velocity and yaw rate over the sweep). A box is tested only against the block of firings and beams whose
+directions can reach it (a conservative cull from its corners at the first and last firing, its height, the
+sweep's motion and the mount tilt), so the work grows with the rays that land near boxes, not with rays x boxes.
+`box_hits` is the numpy reference; `simradar.lidar.fast` runs the same blocks compiled.
 """
 from __future__ import annotations
 

@@ -50,8 +50,8 @@ class RadarConfig(StrictModel):
     beam_edge_loss_db: float = pydantic.Field(3.0, ge=0)  # extra loss at a zone's edge, quadratic in az/half_angle
     # Side lobes: a point up to this far outside a zone's azimuth edge (within its range) is still seen, with
     # `sidelobe_loss_db` less gain; the sensor flags such clusters invalid (0x07, outside the field of view).
-    sidelobe_margin_deg: float = pydantic.Field(3.0, ge=0)
-    sidelobe_loss_db: float = pydantic.Field(15.0, ge=0)
+    sidelobe_margin_deg: float = pydantic.Field(5.0, ge=0)
+    sidelobe_loss_db: float = pydantic.Field(12.0, ge=0)
     # Ground multipath: the direct ray and its reflection off the road (two-ray model) interfere; the two-way
     # power factor |1 + rho exp(j 2 pi dL / lambda)|^4 with path difference dL = 2 h_sensor h_point / R.
     ground_reflection_coefficient: Probability = 0.4  # |rho| of asphalt at grazing incidence
@@ -93,8 +93,8 @@ class RadarConfig(StrictModel):
 
     # Clutter (kind 2): a Poisson count per sweep of weak returns without a modelled body: CFAR false alarms and the
     # small static scatterers of a street (kerbs, drains, railings, vegetation); static-looking.
-    clutter_rate_per_sweep: float = pydantic.Field(3.0, ge=0)
-    clutter_rcs_mean_dbsm: float = -4.0
+    clutter_rate_per_sweep: float = pydantic.Field(100.0, ge=0)  # calibrated (docs/SIM_TO_REAL.md)
+    clutter_rcs_mean_dbsm: float = 1.0
     clutter_rcs_std_db: float = pydantic.Field(4.0, ge=0)
     clutter_velocity_std_mps: float = pydantic.Field(0.1, ge=0)  # of its apparent ego-compensated radial velocity
 
@@ -108,20 +108,21 @@ class RadarConfig(StrictModel):
     crossing_angle_deg: float = pydantic.Field(60.0, gt=0, lt=90)  # body motion this far off the line of sight
     stationary_candidate_probability: Probability = 0.2  # a clean stationary cluster reported as 3 instead of 1
     weak_candidate_probability: Probability = 0.5  # the same for a flagged (weak, child, unresolved) cluster
-    stopped_label_probability: Probability = 0.5  # a stopped (not parked) vehicle point reported as 7
+    stopped_label_probability: Probability = 0.1  # a stopped (not parked) vehicle point reported as 7
     dyn_prop_error_rate: Probability = 0.01  # any point given a wrong class
     low_rcs_threshold_dbsm: float = 0.0  # below: 0x04 valid cluster with low RCS
     child_margin_db: float = pydantic.Field(10.0, ge=0)  # an unresolved neighbour this much stronger: 0x09 child
+    interference_cells: float = pydantic.Field(2.0, gt=0)  # neighbours within this many resolution cells interfere
     ghost_invalid_probability: Probability = 0.1  # a multipath ghost recognised as such (0x06 mirror)
-    ambiguity_snr_db: float = 9.0  # P(Doppler ambiguity unresolved, ambig_state 1) = exp(-SNR / this), linear
+    ambiguity_snr_db: float = 12.0  # P(Doppler ambiguity unresolved, ambig_state 1) = exp(-SNR / this), linear
     # Reported standard deviations (the *_rms codes, fields.py): (scale x cell) / sqrt(SNR), the Cramer-Rao form,
     # over floors; cell: the zone's range / azimuth resolution (unitless scales), velocity: the scale in m/s.
     position_rms_floor_m: float = pydantic.Field(0.65, gt=0)  # of x and y
     range_rms_snr_scale: float = pydantic.Field(2.0, ge=0)
     azimuth_rms_floor_deg: float = pydantic.Field(0.8, gt=0)
     azimuth_rms_snr_scale: float = pydantic.Field(1.0, ge=0)
-    velocity_rms_floor_mps: float = pydantic.Field(0.3, gt=0)
-    velocity_rms_snr_scale_mps: float = pydantic.Field(0.5, ge=0)
+    velocity_rms_floor_mps: float = pydantic.Field(0.29, gt=0)
+    velocity_rms_snr_scale_mps: float = pydantic.Field(1.0, ge=0)
     lateral_velocity_rms_code: int = pydantic.Field(3, ge=0, le=31)  # VrelLat is not measured: a constant code
 
     @pydantic.field_validator("fov_zones")

@@ -37,26 +37,25 @@ def beam_gain_db(range_m: np.ndarray, azimuth_rad: np.ndarray, radar: RadarConfi
 def beam(range_m: np.ndarray, azimuth_rad: np.ndarray, radar: RadarConfig) -> tuple[np.ndarray, np.ndarray,
                                                                                     np.ndarray]:
     """Main-lobe or side-lobe gain of each point: (N,) gain in dB (-inf where neither), (N,) bool side lobe only,
-    (N,) index of the zone that gives the gain (-1 for none)."""
-    main = beam_gain_db(range_m, azimuth_rad, radar)
-    zone_of = np.full(len(range_m), -1)
-    best = np.full(len(range_m), -np.inf)
-    side = np.full(len(range_m), -np.inf)
-    side_zone = np.full(len(range_m), -1)
+    (N,) index of the zone that gives the gain (-1 for none). The main lobe is `beam_gain_db`; a side lobe counts
+    only where no main lobe does."""
+    n = len(range_m)
+    best, zone_of = np.full(n, -np.inf), np.full(n, -1)
+    side, side_zone = np.full(n, -np.inf), np.full(n, -1)
     az_deg = np.degrees(np.abs(azimuth_rad))
     for k, zone in enumerate(radar.fov_zones):
         in_range = range_m <= zone.max_range_m
-        g = zone.gain_db - radar.beam_edge_loss_db * np.minimum(az_deg / zone.half_angle_deg, 1.0) ** 2
-        inside = in_range & (az_deg <= zone.half_angle_deg)
-        better = inside & (g > best)
-        best, zone_of = np.where(better, g, best), np.where(better, k, zone_of)
-        lobe = in_range & (az_deg > zone.half_angle_deg) & (az_deg <= zone.half_angle_deg + radar.sidelobe_margin_deg)
-        g_side = g - radar.sidelobe_loss_db
-        better = lobe & (g_side > side)
-        side, side_zone = np.where(better, g_side, side), np.where(better, k, side_zone)
-    sidelobe = ~np.isfinite(main) & np.isfinite(side) & (range_m >= radar.min_range_m)
-    gain = np.where(sidelobe, side, main)
-    return gain, sidelobe, np.where(sidelobe, side_zone, np.where(np.isfinite(main), zone_of, -1))
+        ratio = az_deg / zone.half_angle_deg
+        g = zone.gain_db - radar.beam_edge_loss_db * np.minimum(ratio, 1.0) ** 2
+        inside = in_range & (ratio <= 1.0) & (g > best)
+        best, zone_of = np.where(inside, g, best), np.where(inside, k, zone_of)
+        lobe = in_range & (ratio > 1.0) & (az_deg <= zone.half_angle_deg + radar.sidelobe_margin_deg)
+        lobe &= g - radar.sidelobe_loss_db > side
+        side, side_zone = np.where(lobe, g - radar.sidelobe_loss_db, side), np.where(lobe, k, side_zone)
+    near = range_m < radar.min_range_m
+    best[near], zone_of[near], side[near] = -np.inf, -1, -np.inf
+    sidelobe = ~np.isfinite(best) & np.isfinite(side)
+    return np.where(sidelobe, side, best), sidelobe, np.where(sidelobe, side_zone, zone_of)
 
 
 def ground_multipath_db(range_m: np.ndarray, sensor_height_m: float, point_height_m: np.ndarray,

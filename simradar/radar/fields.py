@@ -3,7 +3,9 @@
 Every quality field is a consequence of what the sensor can know about a cluster: its SNR, its RCS, its place in
 the beam (main or side lobe), and the clusters it cannot resolve from (closer than one resolution cell of its scan
 in both range and azimuth: `FovZone.range_resolution_m`, `azimuth_resolution_deg`). Truth kinds only enter where
-the sensor itself can tell (a recognised multipath mirror, with `ghost_invalid_probability`).
+the sensor itself can tell (a recognised multipath mirror, with `ghost_invalid_probability`). A neighbour counts
+within `interference_cells` cells in both range and azimuth: a windowed FFT peak's main lobe spans +-2 resolution
+cells (Hann), so a second peak closer than that shifts or masks it.
 - invalid_state, first match: side-lobe cluster 0x07 (outside the field of view); recognised mirror 0x06; an
   unresolved neighbour stronger by more than `child_margin_db` 0x09 (high child probability); an unresolved stronger
   neighbour 0x0b (no local maximum); RCS below `low_rcs_threshold_dbsm` 0x04 (valid, low RCS); unresolved neighbours
@@ -21,11 +23,12 @@ the sensor itself can tell (a recognised multipath mirror, with `ghost_invalid_p
   `dyn_prop_error_rate` of all points another class of 0..3 at random.
 - x_rms, y_rms, vx_rms: ARS 408 standard-deviation codes (0: 0.005 .. 30: 10, geometric) of the sensor's own
   estimate: range sigma (scale x range cell) / sqrt(SNR), azimuth sigma sqrt(floor^2 + (scale x azimuth cell)^2 /
-  SNR), radial velocity sigma sqrt(floor^2 + scale^2 / SNR) (the Cramer-Rao form: a peak is located to a fraction of
-  its cell that shrinks as 1/sqrt(SNR)), with the SNR at least the detector's threshold (a reported cluster passed
-  it), projected on x and y over a position floor `position_rms_floor_m` (no real code is below 19, 0.6 m); vx gets
-  the azimuth error times the radial velocity; vy_rms a constant code (lateral velocity is not measured); invalid
-  side-lobe clusters carry code 0 everywhere, as in real files.
+  SNR), radial velocity sigma scale / sqrt(SNR) (the Cramer-Rao form: a peak is located to a fraction of its cell
+  that shrinks as 1/sqrt(SNR)), with the SNR at least the detector's threshold (a reported cluster passed it),
+  projected on x and y over the floors `position_rms_floor_m` and `velocity_rms_floor_mps` (no real x / y code is
+  below 19, 0.6 m, no vx code below 16, 0.29 m/s); vx also gets the azimuth error times the radial velocity; vy_rms
+  a constant code (lateral velocity is not measured); invalid side-lobe clusters carry code 0 everywhere, as in
+  real files.
 - (vx, vy): measured relative radial velocity along the line of sight, radial * (x, y) / r, quantised per component
   to velocity_resolution_mps; (vx_comp, vy_comp): the same after adding back the sensor's own radial velocity.
 """
@@ -50,6 +53,8 @@ DYN_UNKNOWN, DYN_CROSSING_STATIONARY, DYN_CROSSING_MOVING, DYN_STOPPED = 4, 5, 6
 VALID, LOW_RCS, MIRROR, OUTSIDE_FOV, CHILD, NO_LOCAL_MAX, MULTI_TARGET = 0x00, 0x04, 0x06, 0x07, 0x09, 0x0B, 0x10
 INVALID_STATES = (MIRROR, OUTSIDE_FOV)
 _PDH0 = {VALID: 1, MULTI_TARGET: 1, LOW_RCS: 3, CHILD: 3, NO_LOCAL_MAX: 3, MIRROR: 6, OUTSIDE_FOV: 6}
+_PDH0_LUT = np.zeros(32, dtype=np.int8)
+_PDH0_LUT[list(_PDH0)] = list(_PDH0.values())
 _RMS_MIN, _RMS_MAX, _RMS_CODES = 0.005, 10.0, 30
 
 
@@ -166,10 +171,11 @@ def build_fields(
     azimuth_cell = np.radians([z.azimuth_resolution_deg for z in zones])[zone]
     snr = np.asarray(snr_db, dtype=float)
     mirror = (kind == KIND_GHOST) & (rng.random(n) < radar.ghost_invalid_probability)
-    state = invalid_states(snr, measured.rcs_dbsm, unresolved_neighbours(r, az, range_cell, azimuth_cell),
-                           np.asarray(sidelobe, bool), mirror, radar)
+    reach = radar.interference_cells
+    neighbours = unresolved_neighbours(r, az, reach * range_cell, reach * azimuth_cell)
+    state = invalid_states(snr, measured.rcs_dbsm, neighbours, np.asarray(sidelobe, bool), mirror, radar)
     out["invalid_state"] = state
-    out["pdh0"] = np.vectorize(_PDH0.get, otypes=[np.int8])(state) if n else np.zeros(0, np.int8)
+    out["pdh0"] = _PDH0_LUT[state]
     invalid = np.isin(state, INVALID_STATES)
     measured_snr = np.maximum(10.0 ** (snr / 10.0), cfar_threshold_snr(radar))  # a reported cluster passed it
     ambiguous = rng.random(n) < np.exp(-measured_snr / 10.0 ** (radar.ambiguity_snr_db / 10.0))
@@ -179,12 +185,12 @@ def build_fields(
     c, s = np.abs(los[:, 0]), np.abs(los[:, 1])
     sr = _sigma(0.0, radar.range_rms_snr_scale * range_cell, measured_snr)
     sa = _sigma(np.radians(radar.azimuth_rms_floor_deg), radar.azimuth_rms_snr_scale * azimuth_cell, measured_snr)
-    sv = _sigma(radar.velocity_rms_floor_mps, radar.velocity_rms_snr_scale_mps * np.ones(n), measured_snr)
-    floor = radar.position_rms_floor_m
+    sv = _sigma(0.0, radar.velocity_rms_snr_scale_mps * np.ones(n), measured_snr)
+    floor, v_floor = radar.position_rms_floor_m, radar.velocity_rms_floor_mps
     codes = {
         "x_rms": rms_code(np.sqrt(floor**2 + (c * sr) ** 2 + (r * s * sa) ** 2)),
         "y_rms": rms_code(np.sqrt(floor**2 + (s * sr) ** 2 + (r * c * sa) ** 2)),
-        "vx_rms": rms_code(np.hypot(c * sv, np.abs(v_rel) * s * sa)),
+        "vx_rms": rms_code(np.sqrt(v_floor**2 + (c * sv) ** 2 + (v_rel * s * sa) ** 2)),
         "vy_rms": np.full(n, radar.lateral_velocity_rms_code, dtype=np.int8),
     }
     for name, code in codes.items():

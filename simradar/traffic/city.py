@@ -66,7 +66,8 @@ def _buildings(street: Street, cfg: CitySceneryConfig, rng: np.random.Generator,
                 length = float(rng.uniform(*cfg.building_length_m))
                 end = min(x + length, b)
                 if end - x > 4.0:
-                    depth, height = float(rng.uniform(*cfg.building_depth_m)), float(rng.uniform(*cfg.building_height_m))
+                    depth = float(rng.uniform(*cfg.building_depth_m))
+                    height = float(rng.uniform(*cfg.building_height_m))
                     centres.append([(x + end) / 2, front_y + side * depth / 2, height / 2])
                     sizes.append([depth, end - x, height])
                     colours.append(BUILDING_RGB[int(rng.integers(len(BUILDING_RGB)))])

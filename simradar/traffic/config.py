@@ -264,6 +264,10 @@ class TrafficConfig(StrictModel):
         if self.scenery.guardrails:
             raise ValueError("scenery.guardrails must be false for scenario 'urban' (city streets have kerbs)")
         u = self.urban
+        kerb = max(self.lanes_count, u.opposing_lanes_count) * self.lane_width_m + u.parking_width_m
+        if u.cross_street_length_m <= kerb + u.crosswalk_width_m + u.signals.stop_line_setback_m + 10.0:
+            raise ValueError(f"urban.cross_street_length_m {u.cross_street_length_m} is too short: the cross streets "
+                             f"must reach > 10 m beyond their stop lines ({kerb + u.crosswalk_width_m:.1f} m out)")
         reserved = u.cross_lane_width_m + u.crosswalk_width_m + u.signals.stop_line_setback_m + 8.0
         if u.block_length_m <= 2 * reserved:
             raise ValueError(f"urban.block_length_m {u.block_length_m} leaves no street between intersections "

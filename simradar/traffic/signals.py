@@ -1,5 +1,8 @@
 """Fixed-time traffic signals, and a highway-env Road whose vehicles stop at red stop lines.
 
+The urban network is made of unconnected straight lanes only, so `SignalRoad` answers highway-env's hot neighbour
+search with numpy over all vehicles at once (the same answer as highway-env's loop for such a network).
+
 On red, a stop line acts for IDM (and MOBIL) as a stationary zero-length obstacle just beyond the painted line: the
 `neighbour_vehicles` search returns it as the front vehicle when it is nearer than the real one. The obstacle is
 never in `road.vehicles` or `road.objects`, so it is neither sensed nor exported. A vehicle that would need more
@@ -9,6 +12,7 @@ until the light turns green again.
 from __future__ import annotations
 
 import numpy as np
+from highway_env.road.lane import AbstractLane, StraightLane
 from highway_env.road.road import LaneIndex, Road
 from highway_env.vehicle.objects import Obstacle
 
@@ -42,8 +46,10 @@ class SignalPlan:
             return phase - c.main_green_s
         return phase + c.clearance_s if phase < c.main_green_s + c.clearance_s else phase - (c.cycle_s - c.clearance_s)
 
-    def cycle_index(self, intersection: int, t_s: float) -> int:
-        return int(np.floor((t_s + self.offsets_s[intersection]) / self.cfg.cycle_s))
+    def red_index(self, intersection: int, group: str, t_s: float) -> int:
+        """Number of the red period of `group` at `t_s` (one red period never straddles two numbers)."""
+        shift = 0.0 if group == "main" else self.cfg.clearance_s  # cross red wraps around the cycle start
+        return int(np.floor((t_s + self.offsets_s[intersection] + shift) / self.cfg.cycle_s))
 
 
 class SignalRoad(Road):
@@ -62,10 +68,11 @@ class SignalRoad(Road):
             self._by_lane.setdefault(stop.lane_index, []).append((i, stop, obstacle))
         for entries in self._by_lane.values():
             entries.sort(key=lambda e: e[1].s_m)
-        self._choice: dict[tuple[int, int], tuple[int, bool]] = {}  # (vehicle id, stop) -> (cycle, stops?)
+        self._choice: dict[tuple[int, int], tuple[int, bool]] = {}  # (vehicle id, stop) -> (red period, stops?)
+        self._positions: np.ndarray | None = None  # vehicle positions while `act` runs
 
     def _stops_for(self, vehicle, stop_index: int, stop: StopLine, gap_m: float) -> bool:
-        cycle = self.plan.cycle_index(stop.intersection, self.time_s)
+        cycle = self.plan.red_index(stop.intersection, stop.group, self.time_s)
         key = (id(vehicle), stop_index)
         made = self._choice.get(key)
         if made is None or made[0] != cycle:
@@ -91,11 +98,35 @@ class SignalRoad(Road):
                 return obstacle
         return None
 
+    def act(self) -> None:
+        self._positions = np.array([v.position for v in self.vehicles], float).reshape(-1, 2)
+        super().act()
+        self._positions = None
+
+    def _neighbours_on(self, vehicle, lane: StraightLane):
+        """Front and rear vehicle on an unconnected straight lane (highway-env's search, vectorised)."""
+        positions = self._positions
+        if positions is None or len(positions) != len(self.vehicles):
+            positions = np.array([v.position for v in self.vehicles], float).reshape(-1, 2)
+        delta = positions - lane.start
+        s_all, r_all = delta @ lane.direction, delta @ lane.direction_lateral
+        on = (np.abs(r_all) <= lane.width / 2 + 1) & (s_all >= -AbstractLane.VEHICLE_LENGTH) & \
+            (s_all < lane.length + AbstractLane.VEHICLE_LENGTH)
+        s = float(np.dot(np.asarray(vehicle.position, float) - lane.start, lane.direction))
+        me = [i for i, v in enumerate(self.vehicles) if v is vehicle]
+        if me:
+            on[me[0]] = False
+        ahead, behind = np.flatnonzero(on & (s_all >= s)), np.flatnonzero(on & (s_all < s))
+        # highway-env keeps the last of equal candidates: take the last index among ties
+        front = self.vehicles[ahead[np.flatnonzero(s_all[ahead] == s_all[ahead].min())[-1]]] if len(ahead) else None
+        rear = self.vehicles[behind[np.flatnonzero(s_all[behind] == s_all[behind].max())[-1]]] if len(behind) else None
+        return front, rear
+
     def neighbour_vehicles(self, vehicle, lane_index: LaneIndex = None):
-        front, rear = super().neighbour_vehicles(vehicle, lane_index)
         lane_index = lane_index or vehicle.lane_index
         if not lane_index:
-            return front, rear
+            return None, None
+        front, rear = self._neighbours_on(vehicle, self.network.get_lane(lane_index))
         stop = self.red_stop_ahead(vehicle, lane_index)
         if stop is None:
             return front, rear

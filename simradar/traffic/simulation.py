@@ -403,7 +403,13 @@ class TrafficSimulation:
             np.array([sp.color_rgb for sp in specs], np.uint8).reshape(n, 3),
             np.array([sp.rcs_dbsm for sp in specs], float),
         )
-        return WorldSnapshot(timestamp_us, ego, Boxes.concatenate([moving, self._parked]), self.scenery, self.road,
+        parked = self._parked
+        if self._layout.street is not None:  # urban kerbs hold dozens of parked vehicles: keep those in the window
+            rel = parked.center_global_m[:, :2] - ego_pos[0]
+            fwd, left = rel @ np.array([c, s]), rel @ np.array([-s, c])
+            parked = parked.take((fwd >= -cfg.view_behind_m) & (fwd <= cfg.view_ahead_m)
+                                 & (np.abs(left) <= cfg.view_lateral_m))
+        return WorldSnapshot(timestamp_us, ego, Boxes.concatenate([moving, parked]), self.scenery, self.road,
                              self.parked_ids)
 
 

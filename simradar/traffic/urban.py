@@ -17,6 +17,7 @@ from highway_env.road.lane import LineType, StraightLane
 from highway_env.road.road import LaneIndex, RoadNetwork
 
 from simradar.traffic.config import TrafficConfig
+from simradar.traffic.straight import StraightNetwork
 from simradar.world import LaneMarking, RoadGeometry
 
 N, S, C = LineType.NONE, LineType.STRIPED, LineType.CONTINUOUS
@@ -95,7 +96,7 @@ def build_street(cfg: TrafficConfig, reach_m: float) -> tuple[RoadNetwork, Stree
     street = Street(x0, x1, tuple(float(u.first_intersection_ahead_m + k * u.block_length_m) for k in ks), w, n_f,
                     n_o, u.parking_width_m, u.scenery.sidewalk_width_m, u.cross_lane_width_m,
                     u.cross_street_length_m, u.crosswalk_width_m, u.signals.stop_line_setback_m)
-    net, stops = RoadNetwork(), []
+    net, stops = StraightNetwork(), []
     for i in range(n_f):
         y = (i + 0.5) * w
         net.add_lane("w0", "e0", StraightLane([x0, y], [x1, y], width=w, line_types=(C if i == 0 else S, N),
@@ -132,7 +133,8 @@ def _rectangle(x_a: float, x_b: float, y_a: float, y_b: float) -> np.ndarray:
     """A rectangle with vertices every POLYGON_STEP_M along its edges (global frame)."""
     xs = np.linspace(x_a, x_b, max(int(np.ceil((x_b - x_a) / POLYGON_STEP_M)), 1) + 1)
     ys = np.linspace(y_a, y_b, max(int(np.ceil((y_b - y_a) / POLYGON_STEP_M)), 1) + 1)
-    ring = np.concatenate([np.column_stack([xs, np.full(len(xs), y_a)]), np.column_stack([np.full(len(ys), x_b), ys])[1:],
+    ring = np.concatenate([np.column_stack([xs, np.full(len(xs), y_a)]),
+                           np.column_stack([np.full(len(ys), x_b), ys])[1:],
                            np.column_stack([xs[::-1], np.full(len(xs), y_b)])[1:],
                            np.column_stack([np.full(len(ys), x_a), ys[::-1]])[1:-1]])
     return _lift(ring)

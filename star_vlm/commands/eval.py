@@ -1,6 +1,12 @@
 """`star-vlm eval --model PATH --qa FILE.jsonl --out OUT`: predictions.jsonl + metrics.json."""
 from __future__ import annotations
 
+import os
+
+# OpenMP threads sleep instead of spinning while they wait: on cores shared with other work, spinning threads made
+# a training step 5-10x slower (measured, benchmarks/bench_train.py notes). Set before torch is imported.
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+
 import argparse
 
 HELP = "generate answers with a Qwen-VL checkpoint on QA records and score them"
@@ -21,14 +27,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
-    import json
+    from pathlib import Path
 
     from star_vlm.evaluate.generate import evaluate
     from star_vlm.evaluate.records import read_truth
+    from star_vlm.evaluate.summary import summary_table
 
     truth = read_truth(args.truth) if args.truth else None
     metrics = evaluate(args.model, args.qa, args.out, split=args.split, source=args.source, truth=truth,
                        batch_size=args.batch_size, max_new_tokens=args.max_new_tokens, max_frames=args.max_frames,
                        max_pixels=args.max_pixels, device=args.device)
-    print(json.dumps(metrics["label"]["all"], indent=2))
+    print(summary_table(metrics))
+    print(f"metrics (all numbers): {Path(args.out) / 'metrics.json'}")
     return 0

@@ -44,11 +44,11 @@ def _score_tad(args: argparse.Namespace) -> int:
 def main(args: argparse.Namespace) -> int:
     if args.tad:
         return _score_tad(args)
-    import json
     from pathlib import Path
 
     from star_vlm.errors import StarVLMError
     from star_vlm.evaluate.metrics import score
+    from star_vlm.evaluate.summary import summary_table
     from star_vlm.evaluate.records import read_predictions, read_qa_files, read_truth, select_split
     from star_vlm.jsonio import write_json
 
@@ -67,5 +67,6 @@ def main(args: argparse.Namespace) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     write_json(out / "metrics.json", metrics)
-    print(json.dumps(metrics["label"]["all"], indent=2))
+    print(summary_table(metrics))
+    print(f"metrics (all numbers): {Path(args.out) / 'metrics.json'}")
     return 0

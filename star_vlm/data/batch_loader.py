@@ -13,7 +13,7 @@ import itertools
 import operator
 import os
 from collections.abc import Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -44,9 +44,14 @@ class AnnotationIndex:
     velocity_global_mps: np.ndarray  # (T, 3) = nusc.box_velocity of every row
     attribute_motion: np.ndarray  # (T,) int8
 
+    masks: dict = field(default_factory=dict, compare=False, repr=False)  # prefixes -> category_mask (cache)
+
     def category_mask(self, prefixes: tuple[str, ...]) -> list[bool]:
-        """(T,) whether each row's category starts with one of the prefixes (cfg.anno.category_prefixes)."""
-        return [c.startswith(prefixes) for c in self.categories]
+        """(T,) whether each row's category starts with one of the prefixes (cfg.anno.category_prefixes); computed
+        once per prefixes (a scene's batch must not cost a pass over the whole annotation table)."""
+        if prefixes not in self.masks:
+            self.masks[prefixes] = [c.startswith(prefixes) for c in self.categories]
+        return self.masks[prefixes]
 
 
 def _floats(rows: list, key: str, width: int) -> np.ndarray:
@@ -87,7 +92,7 @@ def annotation_index(nusc: NuScenes) -> AnnotationIndex:
     )
 
 
-class _Files:
+class Files:
     """File checks against one directory listing per folder."""
 
     def __init__(self, dataroot: str):
@@ -172,7 +177,7 @@ def _pcd_layout(path: str, blob: bytes, cache: dict) -> tuple[np.dtype, int, int
 
 def load_batch(nusc: NuScenes, pairs: list[tuple[dict, dict]], cfg: BenchConfig,
                index: AnnotationIndex | None = None,
-               _files: _Files | None = None) -> tuple[KeyframeBatch, list[SkippedSample]]:
+               _files: Files | None = None) -> tuple[KeyframeBatch, list[SkippedSample]]:
     """The KeyframeBatch of the usable (scene, sample) pairs, in order, and the skipped ones with their reasons.
 
     Same content as `batch_from_records([load_keyframe(...) ...])`. With calibration perturbations active the
@@ -187,7 +192,7 @@ def load_batch(nusc: NuScenes, pairs: list[tuple[dict, dict]], cfg: BenchConfig,
                 skipped.append(SkippedSample.of(sample["token"], exc))
         return batch_from_records(records), skipped
     index = annotation_index(nusc) if index is None else index
-    files, headers, root = _files or _Files(nusc.dataroot), {}, nusc.dataroot
+    files, headers, root = _files or Files(nusc.dataroot), {}, nusc.dataroot
     cam_ch, radar_ch, k, stride = cfg.projection.camera_channel, cfg.radar.channel, cfg.frames.count, cfg.frames.stride
     wanted = index.category_mask(tuple(cfg.anno.category_prefixes))
     kf, skipped, rejected = [], [], []
@@ -279,7 +284,7 @@ def iter_batches(nusc: NuScenes, pairs: list[tuple[dict, dict]], cfg: BenchConfi
     if size < 1:
         raise ValueError(f"batch size must be >= 1, got {size}")
     index = annotation_index(nusc) if index is None else index
-    files = _Files(nusc.dataroot)
+    files = Files(nusc.dataroot)
     for start in range(0, len(pairs), size):
         yield load_batch(nusc, pairs[start:start + size], cfg, index, files)
 

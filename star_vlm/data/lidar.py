@@ -20,14 +20,14 @@ from nuscenes.nuscenes import NuScenes
 from scipy.spatial import cKDTree
 
 from star_vlm.data.batch import KeyframeBatch
-from star_vlm.data.tables import get_record, transform_matrix
+from star_vlm.data.tables import get_record, transform_matrices
 from star_vlm.errors import StarVLMError
 
 LIDAR_CHANNEL = "LIDAR_TOP"
 LIDAR_COLUMNS = ("x", "y", "z", "intensity", "ring")
 MIN_DEPTH_M = 1.0  # in front of the camera by more than this, as the radar projection
 BOX_MARGIN_M = 0.2  # a lidar point this close outside a box still moves with it
-CARRY_REACH_M = 10.0  # points this far behind the camera plane may still be carried in front of it
+CARRY_REACH_M = 8.0  # points this far outside the camera's view frustum may still be carried into it
 
 
 @dataclass(frozen=True)
@@ -75,7 +75,7 @@ def _carry_with_boxes(cam_m: np.ndarray, batch: KeyframeBatch, b: int, dt_to_sam
     centre = (batch.ann_center_global_m[rows] - batch.ann_velocity_global_mps[rows] * dt_to_sample_s) @ rot_cg.T + t_cg
     rot = rot_cg @ batch.ann_rotation_global[rows]  # (M, 3, 3) box -> camera
     half = batch.ann_size_wlh_m[rows][:, [1, 0, 2]] / 2 + BOX_MARGIN_M  # (M, 3) along length, width, height
-    near = cKDTree(cam_m).query_ball_point(centre, r=np.linalg.norm(half, axis=1))
+    near = cKDTree(cam_m, balanced_tree=False, compact_nodes=False).query_ball_point(centre, r=np.linalg.norm(half, axis=1))
     box = np.repeat(np.arange(len(rows)), [len(n) for n in near])
     point = np.fromiter(itertools.chain.from_iterable(near), dtype=np.int64, count=len(box))
     local = np.einsum("qj,qjk->qk", cam_m[point] - centre[box], rot[box])
@@ -85,6 +85,16 @@ def _carry_with_boxes(cam_m: np.ndarray, batch: KeyframeBatch, b: int, dt_to_sam
     out = cam_m.copy()
     out[point[first]] += v_cam[box[first]] * dt_to_camera_s
     return out
+
+
+def _in_frustum(cam_m: np.ndarray, intrinsic: np.ndarray, width_px: float, height_px: float,
+                reach_m: float) -> np.ndarray:
+    """(P,) bool: within reach_m of the camera's view frustum (in front of MIN_DEPTH_M, inside the image)."""
+    z = cam_m[:, 2]
+    lo_x, hi_x = -intrinsic[0, 2] / intrinsic[0, 0] * z, (width_px - intrinsic[0, 2]) / intrinsic[0, 0] * z
+    lo_y, hi_y = -intrinsic[1, 2] / intrinsic[1, 1] * z, (height_px - intrinsic[1, 2]) / intrinsic[1, 1] * z
+    return ((z > MIN_DEPTH_M - reach_m) & (cam_m[:, 0] >= lo_x - reach_m) & (cam_m[:, 0] <= hi_x + reach_m)
+            & (cam_m[:, 1] >= lo_y - reach_m) & (cam_m[:, 1] <= hi_y + reach_m))
 
 
 class LidarSource:
@@ -102,39 +112,41 @@ class LidarSource:
 
     def project(self, batch: KeyframeBatch, sweeps: int = 1, move_with_boxes: bool = False) -> LidarBatch:
         """Every keyframe's lidar sweeps (keyframe sweep + sweeps - 1 earlier) in its keyframe camera."""
-        uv, depth, height, owner = [], [], [], []
-        has = np.zeros(len(batch), dtype=bool)
+        jobs = []  # (keyframe, sample, camera time, sweep record): the table walk, then one vectorised pose pass
         for b, token in enumerate(batch.sample_tokens):
             sample = get_record(self.nusc, "sample", token, "a keyframe of the batch")
-            if self.channel not in sample["data"]:
-                continue
-            has[b] = True
-            camera_us = get_record(self.nusc, "sample_data", batch.camera_tokens[b], f"sample {token}")["timestamp"]
-            cam_from_global = batch.camera_from_global[b]
+            if self.channel in sample["data"]:
+                camera_us = get_record(self.nusc, "sample_data", batch.camera_tokens[b], f"sample {token}")["timestamp"]
+                jobs += [(b, sample, camera_us, sd) for sd in self._chain(sample, sweeps)]
+        has = np.zeros(len(batch), dtype=bool)
+        has[[j[0] for j in jobs]] = True
+        poses = [get_record(self.nusc, "ego_pose", j[3]["ego_pose_token"], f"sample_data {j[3]['token']}") for j in jobs]
+        calibs = [get_record(self.nusc, "calibrated_sensor", j[3]["calibrated_sensor_token"],
+                             f"sample_data {j[3]['token']}") for j in jobs]
+        floats = lambda rows, key, n: np.array([r[key] for r in rows], dtype=float).reshape(-1, n)  # noqa: E731
+        ego_from_lidar = transform_matrices(floats(calibs, "translation", 3), floats(calibs, "rotation", 4))
+        global_from_ego = transform_matrices(floats(poses, "translation", 3), floats(poses, "rotation", 4))
+        owner = np.array([j[0] for j in jobs], dtype=np.int64)
+        cam_from_lidar = (batch.camera_from_global[owner] @ global_from_ego @ ego_from_lidar).astype(np.float32)
+        uv, depth, height, counts = [], [], [], []
+        for i, (b, sample, camera_us, sd) in enumerate(jobs):
             width, height_px = batch.image_size_px[b]
-            intrinsic = batch.intrinsic[b]
-            for sd in self._chain(sample, sweeps):
-                pose = get_record(self.nusc, "ego_pose", sd["ego_pose_token"], f"sample_data {sd['token']}")
-                calib = get_record(self.nusc, "calibrated_sensor", sd["calibrated_sensor_token"],
-                                   f"sample_data {sd['token']}")
-                ego_from_lidar = transform_matrix(calib["translation"], calib["rotation"])
-                cam_from_lidar = cam_from_global @ transform_matrix(pose["translation"], pose["rotation"]) @ ego_from_lidar
-                xyz = read_lidar_bin(Path(self.nusc.dataroot) / sd["filename"])[:, :3].astype(np.float64)
-                cam = _transform(cam_from_lidar, xyz)
-                z_ego = xyz @ ego_from_lidar[2, :3] + ego_from_lidar[2, 3]
-                if move_with_boxes:
-                    reach = cam[:, 2] > MIN_DEPTH_M - CARRY_REACH_M  # the rest can never come into view
-                    cam, z_ego = cam[reach], z_ego[reach]
-                    cam = _carry_with_boxes(cam, batch, b, 1e-6 * (sample["timestamp"] - sd["timestamp"]),
-                                            1e-6 * (camera_us - sd["timestamp"]))
-                front = cam[:, 2] > MIN_DEPTH_M
-                cam, z_ego = cam[front], z_ego[front]
-                pix = (cam @ intrinsic.T)[:, :2] / cam[:, 2:3]
-                inside = (pix[:, 0] >= 0) & (pix[:, 0] < width) & (pix[:, 1] >= 0) & (pix[:, 1] < height_px)
-                uv.append(pix[inside])
-                depth.append(cam[inside, 2])
-                height.append(z_ego[inside])
-                owner.append(np.full(int(inside.sum()), b, dtype=np.int64))
-        cat = lambda parts, shape: np.concatenate(parts) if parts else np.zeros(shape)  # noqa: E731
-        return LidarBatch(cat(uv, (0, 2)), cat(depth, (0,)), cat(height, (0,)),
-                          cat(owner, (0,)).astype(np.int64), has)
+            intrinsic = batch.intrinsic[b].astype(np.float32)
+            xyz = read_lidar_bin(Path(self.nusc.dataroot) / sd["filename"])[:, :3]  # float32, sensor frame
+            cam = _transform(cam_from_lidar[i], xyz)  # float32: ~10 um at 100 m
+            z_ego = xyz @ ego_from_lidar[i, 2, :3].astype(np.float32) + np.float32(ego_from_lidar[i, 2, 3])
+            if move_with_boxes:
+                reach = _in_frustum(cam, intrinsic, width, height_px, CARRY_REACH_M)  # others never come in
+                cam, z_ego = cam[reach], z_ego[reach]
+                cam = _carry_with_boxes(cam, batch, b, 1e-6 * (sample["timestamp"] - sd["timestamp"]),
+                                        1e-6 * (camera_us - sd["timestamp"]))
+            front = cam[:, 2] > MIN_DEPTH_M
+            cam, z_ego = cam[front], z_ego[front]
+            pix = (cam @ intrinsic.T)[:, :2] / cam[:, 2:3]
+            inside = (pix[:, 0] >= 0) & (pix[:, 0] < width) & (pix[:, 1] >= 0) & (pix[:, 1] < height_px)
+            uv.append(pix[inside])
+            depth.append(cam[inside, 2])
+            height.append(z_ego[inside])
+            counts.append(int(inside.sum()))
+        cat = lambda parts, shape: np.concatenate(parts).astype(np.float64) if parts else np.zeros(shape)  # noqa: E731
+        return LidarBatch(cat(uv, (0, 2)), cat(depth, (0,)), cat(height, (0,)), np.repeat(owner, counts), has)

@@ -65,6 +65,7 @@ def write_synthetic_qa(root: str | Path, n: int, seed: int, size: tuple[int, int
                          {"role": "assistant", "content": answer}],
             "images": paths, "scene_token": f"scene{i % 4}", "sample_token": f"sample{i}", "camera_token": "",
             "radar_token": "", "point_index": -1, "instance_token": "", "focal_scale": 1.0,
+            "clean_image": paths[-1],  # the frames carry no arrow: the keyframe is its own unmarked copy
         })
     path = root / "qa.jsonl"
     path.write_text("".join(json.dumps(line, sort_keys=True) + "\n" for line in lines), encoding="utf-8")

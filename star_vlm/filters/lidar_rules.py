@@ -38,7 +38,7 @@ def lidar_neighbours_keep(inputs: FilterInputs, params: LidarNeighboursParams) -
     tolerance = params.tolerance_near_m + (params.tolerance_far_m - params.tolerance_near_m) * w
     reach = max(params.radius_near_px, params.radius_far_px)
     shift = _shift_px(inputs, reach)
-    tree = cKDTree(_side_by_side(lidar.uv_px, lidar.keyframe, shift))
+    tree = cKDTree(_side_by_side(lidar.uv_px, lidar.keyframe, shift), balanced_tree=False, compact_nodes=False)
     dist, idx = tree.query(_side_by_side(inputs.uv_px, inputs.keyframe, shift), k=params.neighbours,
                            distance_upper_bound=reach * (1 + 1e-9))
     dist, idx = dist.reshape(n, -1), idx.reshape(n, -1)
@@ -59,7 +59,7 @@ def closer_lidar_counts(inputs: FilterInputs, lidar: LidarBatch, window_px: floa
     if not n or not len(depth):
         return np.zeros(n, np.int64), np.zeros(n, np.int64)
     shift = _shift_px(inputs, window_px)
-    tree = cKDTree(_side_by_side(uv, owner, shift))
+    tree = cKDTree(_side_by_side(uv, owner, shift), balanced_tree=False, compact_nodes=False)
     hits = tree.query_ball_point(_side_by_side(inputs.uv_px, inputs.keyframe, shift), r=window_px, p=np.inf)
     lengths = np.fromiter(map(len, hits), dtype=np.int64, count=n)
     flat = np.fromiter((i for h in hits for i in h), dtype=np.int64, count=int(lengths.sum()))

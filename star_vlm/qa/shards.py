@@ -15,7 +15,7 @@ from pathlib import Path
 from nuscenes.nuscenes import NuScenes
 
 from star_vlm.config import BenchConfig
-from star_vlm.data.batch_loader import AnnotationIndex, annotation_index
+from star_vlm.data.batch_loader import AnnotationIndex, Files, annotation_index
 from star_vlm.data.loader import SampleError, SkippedSample
 from star_vlm.data.tables import open_nuscenes
 from star_vlm.errors import StarVLMError
@@ -81,29 +81,43 @@ def write_run(run: PipelineRun, splits: dict[str, str], out: str | Path, materia
     return result
 
 
-def bench_shard(task: ShardTask, nusc: NuScenes, index: AnnotationIndex) -> ShardResult:
+@dataclass
+class Dataset:
+    """Per-dataroot state a process opens once and every shard it runs shares."""
+
+    nusc: NuScenes
+    index: AnnotationIndex
+    files: Files
+    samples: dict[str, dict]  # token -> sample
+    scenes: dict[str, dict]  # token -> scene
+
+    @staticmethod
+    def of(nusc: NuScenes) -> "Dataset":
+        return Dataset(nusc, annotation_index(nusc), Files(nusc.dataroot), {s["token"]: s for s in nusc.sample},
+                       {s["token"]: s for s in nusc.scene})
+
+
+def bench_shard(task: ShardTask, data: Dataset) -> ShardResult:
     """One scene: pipeline, QA lines, images."""
-    by_token = {s["token"]: s for s in nusc.sample}
-    scenes = {s["token"]: s for s in nusc.scene}
-    pairs = [(scenes[by_token[t]["scene_token"]], by_token[t]) for t in task.sample_tokens]
-    run = run_pipeline(task.dataroot, task.version, task.cfg, nusc=nusc, pairs=pairs, index=index)
+    pairs = [(data.scenes[data.samples[t]["scene_token"]], data.samples[t]) for t in task.sample_tokens]
+    run = run_pipeline(task.dataroot, task.version, task.cfg, nusc=data.nusc, pairs=pairs, index=data.index,
+                       files=data.files)
     order = {t: i for i, t in enumerate(task.sample_tokens)}
     return write_run(run, {pairs[0][0]["name"]: task.split}, task.out, task.materialize, order)
 
 
-_TABLES: dict[tuple[str, str], tuple[NuScenes, AnnotationIndex]] = {}  # per process: forked in, or opened once
+_DATASETS: dict[tuple[str, str], Dataset] = {}  # per process: forked in from the parent, or opened once
 
 
-def _tables(dataroot: str, version: str) -> tuple[NuScenes, AnnotationIndex]:
+def _dataset(dataroot: str, version: str) -> Dataset:
     key = (dataroot, version)
-    if key not in _TABLES:
-        nusc = open_nuscenes(dataroot, version)
-        _TABLES[key] = (nusc, annotation_index(nusc))
-    return _TABLES[key]
+    if key not in _DATASETS:
+        _DATASETS[key] = Dataset.of(open_nuscenes(dataroot, version))
+    return _DATASETS[key]
 
 
 def _worker_shard(task: ShardTask) -> ShardResult:
-    return bench_shard(task, *_tables(task.dataroot, task.version))
+    return bench_shard(task, _dataset(task.dataroot, task.version))
 
 
 def _worker_init() -> None:
@@ -119,7 +133,7 @@ def run_shards(tasks: list[ShardTask], nusc: NuScenes, workers: int = 1,
         raise StarVLMError(f"--workers must be >= 1, got {workers}")
     if not tasks:
         return iter(())
-    _TABLES[(tasks[0].dataroot, tasks[0].version)] = (nusc, annotation_index(nusc))
+    _DATASETS[(tasks[0].dataroot, tasks[0].version)] = Dataset.of(nusc)
     if ray_address is not None:
         return _ray_results(tasks, ray_address, workers)
     if workers == 1:

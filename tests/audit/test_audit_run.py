@@ -86,7 +86,7 @@ def test_truth_for_records_of_the_bench(sim_dataset, tmp_path):
             assert value in ("moving", "static")
             agree.append(value == r["label"])
         else:
-            diffs[r["source"]].append(abs(value - r["label"]))
+            diffs[r["source"]].append(abs(value - r["label_value"]))
     assert agree and sum(agree) / len(agree) > 0.8
     # radar: noise + 0.25 m/s steps; anno: finite-difference box velocities err by up to ~1 m/s for braking cars.
     for source, (median_mps, max_mps) in {"radar": (0.3, 1.0), "anno": (0.3, 3.0), "ego": (0.1, 0.3)}.items():

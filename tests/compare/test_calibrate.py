@@ -64,3 +64,12 @@ def test_bad_calibration_input_exits_2(tmp_path, capsys):
     assert simradar_main(["calibrate", "--target", str(tmp_path / "c.json"), "--params", "warp_speed", *base]) == 2
     err = capsys.readouterr().err
     assert "warp_speed" in err and "velocity_noise_mps" in err
+
+
+def test_raw_stands_for_the_radar_file_statistics():
+    """simradar cannot import star_vlm: its copy of the radar-file statistic names must equal the catalogue's."""
+    from simradar.calibrate import RAW_FILE_STATISTICS, expand_statistics
+    from star_vlm.compare.catalogue import RAW_FILE_STATISTICS as CATALOGUE_RAW
+
+    assert RAW_FILE_STATISTICS == CATALOGUE_RAW
+    assert expand_statistics(("radar.range_m", "raw", "radar.raw.pdh0")) == ("radar.range_m", *CATALOGUE_RAW)

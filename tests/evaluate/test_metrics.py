@@ -86,3 +86,27 @@ def test_prediction_ids_must_match():
 def test_bad_truth_value():
     with pytest.raises(StarVLMError, match="q0"):
         score(RECORDS, PREDICTIONS, truth={"q0": 3.0})
+
+
+def test_balanced_accuracy_and_spearman_against_independent_formulas():
+    import numpy as np
+    from scipy.stats import spearmanr
+
+    from star_vlm.evaluate.metrics import score
+    from star_vlm.evaluate.records import QARecord
+    from star_vlm.qa.templates import answer
+
+    def rec(i, task, label):
+        return QARecord(f"r{i}", task, "radar", "eval", label, "<image>q", "a", ("x.jpg",), (1, 1), 5.0)
+
+    truth = ["static"] * 8 + ["moving"] * 2
+    pred = ["static"] * 6 + ["moving"] * 2 + ["moving", "static"]
+    records = [rec(i, "motion", t) for i, t in enumerate(truth)]
+    m = score(records, {r.id: answer("motion", p) for r, p in zip(records, pred)})["label"]["radar"]["motion"]
+    assert m["balanced_accuracy"] == np.mean([6 / 8, 1 / 2]) and m["accuracy"] == 0.7
+    values = np.random.default_rng(0).normal(0, 5, 40)
+    guesses = np.round(values + np.random.default_rng(1).normal(0, 3, 40), 0)
+    records = [rec(i, "radial_velocity", float(v)) for i, v in enumerate(values)]
+    m = score(records, {r.id: answer("radial_velocity", g) for r, g in zip(records, guesses)})
+    rho = m["label"]["radar"]["radial_velocity"]["spearman"]
+    assert abs(rho - spearmanr(values, guesses).statistic) < 1e-12

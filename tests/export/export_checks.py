@@ -45,7 +45,7 @@ def check_chains(root: Path) -> None:
     calib = {r["token"]: r for r in t["calibrated_sensor"]}
     samples = {r["token"]: r for r in t["sample"]}
     _check_chain(t["sample"], samples)
-    for channel in ("CAM_FRONT", "RADAR_FRONT"):
+    for channel in sorted({r["channel"] for r in t["sensor"]}):  # CAM_FRONT, RADAR_FRONT (and LIDAR_TOP)
         rows = [r for r in t["sample_data"] if sensors[calib[r["calibrated_sensor_token"]]["sensor_token"]]["channel"] == channel]
         _check_chain(rows, sd)
         keys = [r for r in rows if r["is_key_frame"]]

@@ -69,7 +69,7 @@ def test_visible_truth_of_static_points_against_the_written_depth_map(nusc, sim_
     checked = 0
     cams = {r["token"]: r for r in nusc.sample_data if r["fileformat"] == "jpg"}
     for sd in nusc.sample_data:
-        if sd["fileformat"] != "pcd":
+        if sd["channel"] != "RADAR_FRONT":
             continue
         truth = np.load(sim_dataset / layout.radar_truth_path("RADAR_FRONT", sd["filename"]))
         assert not truth["visible"][np.isin(truth["kind"], [KIND_CLUTTER, KIND_GHOST])].any()
@@ -97,14 +97,35 @@ def test_visible_truth_of_static_points_against_the_written_depth_map(nusc, sim_
     assert checked > 100
 
 
+def _boxes_at_camera_time(nusc, sim_dataset, cam: dict, sample: dict) -> list:
+    """The sample's annotation boxes in the camera frame. Annotations are at the sample time (the lidar keyframe,
+    as nuScenes; the image is ~37 ms earlier): each box is first moved to the image time with its true motion."""
+    motion = {m["sample_annotation_token"]: m for m in
+              json.loads((sim_dataset / layout.annotation_motion_path("v1.0-sim")).read_text())}
+    dt_s = (cam["timestamp"] - sample["timestamp"]) * 1e-6
+    pose = nusc.get("ego_pose", cam["ego_pose_token"])
+    cs = nusc.get("calibrated_sensor", cam["calibrated_sensor_token"])
+    boxes = []
+    for token in sample["anns"]:
+        box = nusc.get_box(token)
+        box.orientation = Quaternion(axis=[0, 0, 1], angle=motion[token]["yaw_rate_radps"] * dt_s) * box.orientation
+        box.translate(np.asarray(motion[token]["velocity_global_mps"]) * dt_s)
+        box.translate(-np.asarray(pose["translation"]))
+        box.rotate(Quaternion(pose["rotation"]).inverse)
+        box.translate(-np.asarray(cs["translation"]))
+        box.rotate(Quaternion(cs["rotation"]).inverse)
+        boxes.append(box)
+    return boxes
+
+
 def test_projected_box_corners_contain_the_instance_pixels(nusc, sim_dataset):
     instances = json.loads((sim_dataset / layout.instances_path()).read_text())
     seen = 0
     for sample in nusc.sample:
         cam = nusc.get("sample_data", sample["data"]["CAM_FRONT"])
         inst = cv2.imread(str(sim_dataset / layout.instance_truth_path("CAM_FRONT", cam["filename"])), cv2.IMREAD_UNCHANGED)
-        _, boxes, intrinsic = nusc.get_sample_data(cam["token"])
-        for box in boxes:
+        intrinsic = np.array(nusc.get("calibrated_sensor", cam["calibrated_sensor_token"])["camera_intrinsic"])
+        for box in _boxes_at_camera_time(nusc, sim_dataset, cam, sample):
             ann = nusc.get("sample_annotation", box.token)
             index = instances.index(ann["instance_token"]) + 1
             rows, cols = np.nonzero(inst == index)
@@ -112,7 +133,8 @@ def test_projected_box_corners_contain_the_instance_pixels(nusc, sim_dataset):
                 assert ann["visibility_token"] == "1"
                 continue
             corners = box.corners()
-            assert (corners[2] > 0).all()
+            if not (corners[2] > 0).all():  # partly behind the camera (the devkit's get_sample_data drops it too)
+                continue
             uv = view_points(corners, intrinsic, normalize=True)[:2]
             assert cols.min() >= uv[0].min() - 1.0 and cols.max() <= uv[0].max() + 1.0
             assert rows.min() >= uv[1].min() - 1.0 and rows.max() <= uv[1].max() + 1.0

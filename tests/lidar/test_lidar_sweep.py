@@ -119,3 +119,27 @@ def test_compiled_path_matches_the_numpy_reference():
     assert a.firings == b.firings and np.array_equal(a.kind, b.kind) and np.array_equal(a.body, b.body)
     np.testing.assert_allclose(a.points, b.points, atol=1e-4)
     np.testing.assert_allclose(a.range_m, b.range_m, atol=1e-9)
+
+
+def test_the_ray_cull_keeps_every_hit_of_a_brute_force_cast():
+    from simradar.lidar import raycast
+    from simradar.lidar.model import sweep_rays
+
+    rng = np.random.default_rng(4)
+    rows = [dict(id=f"b{i}", center=(rng.uniform(-40, 40), rng.uniform(-40, 40), rng.uniform(0.3, 2.0)),
+                 size=(rng.uniform(0.2, 3), rng.uniform(0.5, 14), rng.uniform(0.4, 4)), yaw=rng.uniform(-3, 3),
+                 velocity=(rng.uniform(-30, 30), rng.uniform(-30, 30), 0.0)) for i in range(60)]
+    rows.append(dict(id="close", center=(1.5, 0.8, 1.0), size=(1.0, 2.0, 2.0), velocity=(25.0, 0.0, 0.0)))
+    snap = ls.snapshot(vehicles=ls.boxes(rows), speed_mps=25.0)
+    rays = sweep_rays(snap, LIDAR, 1085)
+    boxes = snap.vehicles
+    culled = raycast.box_hits(rays, boxes, LIDAR.max_range_m)
+    n_fire, n_beam = rays.shape
+    pb = np.repeat(np.arange(len(boxes)), n_fire * n_beam)  # every box against every ray
+    pf = np.tile(np.repeat(np.arange(n_fire), n_beam), len(boxes))
+    pbeam = np.tile(np.arange(n_beam), n_fire * len(boxes))
+    brute = raycast.pair_hits_numpy(*raycast._pair_inputs(rays, boxes, pb, pf, pbeam), n_fire * n_beam)
+    brute_box = np.where(brute.box >= 0, pb[np.maximum(brute.box, 0)], -1)
+    assert (brute_box >= 0).sum() > 1000
+    np.testing.assert_array_equal(culled.box.reshape(-1), brute_box)
+    np.testing.assert_array_equal(culled.range_m.reshape(-1), brute.range_m)

@@ -25,8 +25,8 @@ def test_rms_code_ends():
     assert rms_code(np.array([0.1]))[0] == 12  # 0.005 * (2000 ** (1/30)) ** 12 = 0.105
 
 
-def _sweeps(n=15):
-    cfg = RadarConfig()
+def _sweeps(n=15, **radar):
+    cfg = RadarConfig(**radar)
     out = []
     for seed in range(n):
         rng = np.random.default_rng(seed)
@@ -69,13 +69,14 @@ def test_crossing_vehicle():
 
 def test_default_devkit_filters_drop_mostly_what_is_not_a_clean_return():
     """Dropped by the devkit defaults: artefacts, weak returns and returns crowded by an unresolved stronger
-    neighbour; kept: isolated strong returns. Crowding and strength are recomputed here from the pcd alone."""
-    sweeps = _sweeps()
+    neighbour; kept: isolated strong returns in the far beam. Crowding is recomputed here from the pcd alone."""
+    sweeps = _sweeps(30, clutter_rate_per_sweep=20.0)
     f = np.concatenate([s.fields for s in sweeps])
     kind = np.concatenate([s.kind for s in sweeps])
     kept = (f["invalid_state"] == 0) & (f["ambig_state"] == 3) & (f["dyn_prop"] <= 6)
     artefact = np.isin(kind, [KIND_CLUTTER, KIND_GHOST])
     isolated_strong = np.concatenate([_isolated(s.fields) & (s.fields["rcs"] >= 3.0) & (s.snr_db > 25.0)
+                                      & (np.abs(np.degrees(np.arctan2(s.fields["y"], s.fields["x"]))) < 8.0)
                                       for s in sweeps])
     clean = isolated_strong & ~artefact
     assert clean.sum() > 30 and artefact.sum() > 30
@@ -85,16 +86,17 @@ def test_default_devkit_filters_drop_mostly_what_is_not_a_clean_return():
 
 
 def _isolated(f: np.ndarray) -> np.ndarray:
-    """(N,) no other cluster within 2 m and 5 deg (wider than any resolution cell of the default zones)."""
+    """(N,) no other cluster within 4 m and 4 deg: in the far beam (|az| < 9 deg, whose scan wins there) wider than
+    two resolution cells (2 x 1.79 m, 2 x 1.6 deg)."""
     r, az = np.hypot(f["x"], f["y"]), np.arctan2(f["y"], f["x"])
-    close = (np.abs(r[:, None] - r[None]) < 2.0) & (np.abs(az[:, None] - az[None]) < np.radians(5.0))
+    close = (np.abs(r[:, None] - r[None]) < 4.0) & (np.abs(az[:, None] - az[None]) < np.radians(4.0))
     return close.sum(axis=1) == 1
 
 
 def test_invalid_state_rules_closed_form():
     """Two clusters in one far-scan cell (0.5 m, 0.5 deg apart): the weaker is 0x0b (3 dB weaker) or 0x09 (15 dB),
     the stronger 0x10; a lone weak one 0x04; a side-lobe one 0x07 with code 0 rms fields and dyn_prop 4."""
-    cfg = RadarConfig(**QUIET)
+    cfg = RadarConfig(**{**QUIET, "interference_cells": 1.0})
     r = np.array([100.0, 100.5, 100.0, 100.5, 150.0, 60.0])
     az = np.radians([0.0, 0.5, 5.0, 5.5, -3.0, 8.0])
     snr = np.array([20.0, 17.0, 30.0, 15.0, 20.0, 20.0])

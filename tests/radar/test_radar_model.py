@@ -44,8 +44,10 @@ def test_highway_realism():
     sweeps = [_run(s) for s in range(10)]
     counts = np.array([len(s) for s in sweeps])
     kinds = np.concatenate([s.kind for s in sweeps])
-    assert 35 <= counts.mean() <= 90
-    assert np.mean(kinds == 1) > 0.5  # most returns are static scenery
+    # the calibrated clutter (100 weak static returns per sweep, docs/SIM_TO_REAL.md) fills the 125-cluster cap
+    assert 35 <= counts.mean() and counts.max() <= 125
+    assert np.mean(np.isin(kinds, [1, 2])) > 0.6  # most returns are static: scenery and weak unmodelled scatterers
+    assert np.mean(kinds == 1) > 0.2 and np.mean(kinds == 0) > 0.05
     assert all(np.mean(kinds == k) > 0 for k in range(5))
     ranges = np.concatenate([np.hypot(s.fields["x"], s.fields["y"]) for s in sweeps])
     assert 25 <= ranges.mean() <= 60

@@ -88,16 +88,24 @@ def test_merge_names_a_missing_fragment(serial_run, tmp_path, capsys):
     assert "[1]" in err and len(err.strip().splitlines()) == 1
 
 
-def _children(pid: int) -> list[int]:
-    out = []
+def _pool_workers(pid: int) -> list[int]:
+    """Processes under `pid` forked by a multiprocessing fork server (the pool's workers)."""
+    parent, cmdline = {}, {}
     for stat in Path("/proc").glob("[0-9]*/stat"):
         try:
-            fields = stat.read_text().rsplit(")", 1)[1].split()
-        except OSError:
+            parent[int(stat.parent.name)] = int(stat.read_text().rsplit(")", 1)[1].split()[1])
+            cmdline[int(stat.parent.name)] = (stat.parent / "cmdline").read_bytes()
+        except (OSError, ValueError):
             continue
-        if int(fields[1]) == pid:
-            out.append(int(stat.parent.name))
-    return out
+
+    def under(p: int) -> bool:
+        while p > 1:
+            p = parent.get(p, 0)
+            if p == pid:
+                return True
+        return False
+
+    return [p for p, pp in parent.items() if under(p) and b"forkserver" in cmdline.get(pp, b"")]
 
 
 @pytest.mark.slow  # a real SIGKILL in a CLI run (the pool's own rerun is tested fast in test_pool.py)
@@ -112,7 +120,7 @@ def test_worker_killed_mid_scene_costs_only_a_rerun(config, serial_run, tmp_path
     deadline = time.monotonic() + 120
     while killed is None and proc.poll() is None and time.monotonic() < deadline:
         if any((root / "samples" / "CAM_FRONT").glob("*.jpg")):  # the sensor pass has started
-            workers = [c for c in _children(proc.pid) if b"spawn_main" in Path(f"/proc/{c}/cmdline").read_bytes()]
+            workers = _pool_workers(proc.pid)
             if workers:
                 killed = workers[0]
                 os.kill(killed, signal.SIGKILL)

@@ -154,8 +154,52 @@ def _write(tmp_path, body: str) -> Path:
     ("  urban:\n    block_length_m: 20\n", "block_length_m"),
     ("  urban:\n    opposing_lanes_count: 5\n", "urban.opposing_lanes_count"),
     ("  parked_count: 3\n", "parked_count"),
+    ("  urban:\n    cross_street_length_m: 12\n", "cross_street_length_m"),
+    ("  urban:\n    signals: {first_red_at_s: [3, -3]}\n", "first_red_at_s"),
 ])
 def test_bad_urban_config_names_file_and_field(tmp_path, body, field):
     with pytest.raises(ConfigError, match=rf"bad_urban\.yaml.*{field}") as err:
         load_sim_config(_write(tmp_path, body))
     assert "\n" not in str(err.value).strip()
+
+
+def test_vectorised_lookups_equal_highway_env(urban_scene):
+    from highway_env.road.road import Road, RoadNetwork
+
+    sim, _, _ = urban_scene
+    road, network = sim._road, sim._road.network
+    rng = np.random.default_rng(0)
+    for _ in range(300):
+        p, heading = rng.uniform([-50, -60], [300, 60]), float(rng.uniform(-np.pi, np.pi))
+        assert network.get_closest_lane_index(p, heading) == RoadNetwork.get_closest_lane_index(network, p, heading)
+    for v in road.vehicles:
+        assert road._neighbours_on(v, network.get_lane(v.lane_index)) == Road.neighbour_vehicles(road, v)
+
+
+def test_dense_urban_config_runs_one_lane_each_way():
+    cfg = _urban("urban_dense.yaml")
+    sim = TrafficSimulation(cfg, seed=1, start_timestamp_us=0, duration_s=5.0)
+    lanes = {i[:2] for i in sim._road.network.lanes_dict()}
+    assert {("w0", "e0"), ("e1", "w1")} <= lanes and len(sim._road.network.graph["w0"]["e0"]) == 1
+    for t in np.arange(0.0, 5.0, 0.25):
+        snap = sim.snapshot(int(t * 1e6))
+        assert np.isfinite(snap.vehicles.center_global_m).all() and len(snap.vehicles) > 0
+
+
+def test_signal_phases_follow_the_cycle():
+    from simradar.traffic.config import SignalConfig
+    from simradar.traffic.signals import SignalPlan
+
+    plan = SignalPlan(SignalConfig(cycle_s=40.0, main_green_s=18.0, clearance_s=2.0), np.array([0.0, 10.0]))
+    t = np.arange(0.0, 80.0, 0.25)
+    main = np.array([plan.is_red(0, "main", x) for x in t])
+    cross = np.array([plan.is_red(0, "cross", x) for x in t])
+    np.testing.assert_array_equal(main, (t % 40.0) >= 18.0)
+    np.testing.assert_array_equal(~cross, ((t % 40.0) >= 20.0) & ((t % 40.0) < 38.0))
+    assert not np.any(~main & ~cross)  # never green both ways
+    # time since red, and one red-period number per contiguous red
+    assert plan.red_for_s(0, "main", 25.0) == pytest.approx(7.0)
+    assert plan.red_for_s(0, "cross", 5.0) == pytest.approx(7.0) and plan.red_for_s(1, "main", 5.0) == 0.0
+    for group, red in (("main", main), ("cross", cross)):
+        for a, b in _runs(red):
+            assert len({plan.red_index(0, group, x) for x in t[a:b]}) == 1
