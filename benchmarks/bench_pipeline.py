@@ -13,7 +13,9 @@ pcds are shared, the tables have paper scale). Measured in one run on that table
                 cost and its cost per keyframe, and so the estimate for every keyframe of the table set
 
 devkit and pipeline run on the same --slice keyframes (best of --repeats, interleaved); their ratio is the goal
->= 20x. The bench's goal is >= 19 keyframes/s over the whole command at 34k keyframes (30 minutes).
+>= 20x. The bench's goal is >= 19 keyframes/s over the whole command at 34k keyframes (30 minutes). The bench's CPU
+seconds are measured too: on a machine shared with other jobs the wall time says little, while CPU time per
+keyframe / workers is the wall time on free cores (the fixed part, tables and index, runs in one process).
 
     python benchmarks/bench_pipeline.py --dataroot DIR [--version v1.0-sim] [--keyframes 34000] [--slice 400]
         [--workers 2] [--out result.json]
@@ -25,6 +27,8 @@ import contextlib
 import io
 import json
 import math
+import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -51,14 +55,19 @@ def best_of(repeats: int, fns: dict) -> dict[str, float]:
     return {name: min(t) for name, t in times.items()}
 
 
-def bench_command(root: Path, version: str, config: Path, limit: int, workers: int, out: Path) -> tuple[float, int]:
-    """Wall seconds of the whole `star-vlm bench` command, and the bytes it wrote."""
+def bench_command(root: Path, version: str, config: Path, limit: int, workers: int,
+                  out: Path) -> tuple[float, float, int]:
+    """Wall seconds and CPU seconds (the command and its workers) of the whole `star-vlm bench` command, and the
+    bytes it wrote. CPU time is what a shared machine cannot hide: on W free cores the wall time tends to CPU / W."""
     cmd = [sys.executable, "-m", "star_vlm.cli", "bench", str(root), "--version", version, "--out", str(out),
            "--config", str(config), "--limit", str(limit), "--workers", str(workers), "--no-progress", "--overwrite"]
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
     subprocess.run(cmd, check=True, stderr=subprocess.DEVNULL)
     seconds = time.perf_counter() - start
-    return seconds, sum(p.stat().st_size for p in out.rglob("*") if p.is_file())
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu_s = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return seconds, cpu_s, sum(p.stat().st_size for p in out.rglob("*") if p.is_file())
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -100,11 +109,15 @@ def main(argv: list[str] | None = None) -> int:
         n_used = len(run_pipeline(root, args.version, cfg, nusc=nusc, pairs=pairs, index=index))
         total = len(nusc.sample)
         del nusc
-        (t1, bytes1), (t2, bytes2) = (bench_command(root, args.version, args.config, n, args.workers,
+        load_before = os.getloadavg()[0]
+        (t1, cpu1, bytes1), (t2, cpu2, bytes2) = (bench_command(root, args.version, args.config, n, args.workers,
                                                     Path(tmp) / f"bench_{n}") for n in (args.slice, 2 * args.slice))
     per_keyframe_s = (t2 - t1) / args.slice
     fixed_s = t1 - args.slice * per_keyframe_s
     whole_s = fixed_s + total * per_keyframe_s
+    cpu_per_keyframe_s = (cpu2 - cpu1) / args.slice
+    cpu_fixed_s = cpu1 - args.slice * cpu_per_keyframe_s
+    free_cores_s = cpu_fixed_s + total * cpu_per_keyframe_s / args.workers  # fixed part: one process (tables)
     result = {
         "table_set": {"keyframes": total, "copies_of_source": copies, "source": str(args.dataroot),
                       "tables_open_s": round(tables_s, 2), "annotation_index_s": round(index_s, 2)},
@@ -117,7 +130,12 @@ def main(argv: list[str] | None = None) -> int:
                           "fixed_s": round(fixed_s, 2), "per_keyframe_ms": round(1e3 * per_keyframe_s, 2),
                           "bytes_per_keyframe": (bytes2 - bytes1) / args.slice,
                           "whole_table_set_estimate_s": round(whole_s, 1),
-                          "whole_table_set_keyframes_per_s": total / whole_s, "goal_keyframes_per_s": 19.0},
+                          "whole_table_set_keyframes_per_s": total / whole_s, "goal_keyframes_per_s": 19.0,
+                          "cpu_s": {str(args.slice): round(cpu1, 2), str(2 * args.slice): round(cpu2, 2)},
+                          "cpu_fixed_s": round(cpu_fixed_s, 2), "cpu_per_keyframe_ms": round(1e3 * cpu_per_keyframe_s, 2),
+                          "whole_table_set_on_free_cores_estimate_s": round(free_cores_s, 1),
+                          "whole_table_set_on_free_cores_keyframes_per_s": total / free_cores_s,
+                          "load_average_1min": {"before": load_before, "after": os.getloadavg()[0]}},
         "config": cfg.model_dump(mode="json"),
     }
     text = json.dumps(result, indent=2)

@@ -21,7 +21,6 @@ import argparse
 import hashlib
 import json
 import os
-import resource
 import shutil
 import subprocess
 import sys
@@ -40,17 +39,40 @@ GOAL_GENERATE_SPEEDUP = 1.8
 GOAL_BENCH_SPEEDUP = 1.7
 
 
+def _process_tree_cpu_s(root_pid: int, last: dict[int, float]) -> None:
+    """Update `last` with the CPU seconds (own user + system) of `root_pid` and every process below it."""
+    parent, cpu = {}, {}
+    tick = os.sysconf("SC_CLK_TCK")
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except (OSError, IndexError):
+            continue
+        pid = int(stat.parent.name)
+        parent[pid], cpu[pid] = int(fields[1]), (int(fields[11]) + int(fields[12])) / tick
+    for pid, seconds in cpu.items():
+        p = pid
+        while p > 1 and p != root_pid:
+            p = parent.get(p, 0)
+        if p == root_pid:
+            last[pid] = max(last.get(pid, 0.0), seconds)
+
+
 def _run(cmd: list[str]) -> dict:
-    """Wall and CPU seconds (user + system of the command and every process it waited for) of one command."""
-    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    """Wall and CPU seconds of one command: CPU summed over the command and every process below it (the pool's
+    workers hang under a fork server that nobody waits for, so getrusage would miss them), sampled every 50 ms
+    from /proc (each process's last 50 ms may be missed)."""
     start = time.perf_counter()
-    done = subprocess.run(cmd, capture_output=True, text=True)
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    last: dict[int, float] = {}
+    while proc.poll() is None:
+        _process_tree_cpu_s(proc.pid, last)
+        time.sleep(0.05)
     wall = time.perf_counter() - start
-    after = resource.getrusage(resource.RUSAGE_CHILDREN)
-    if done.returncode != 0:
-        raise SystemExit(f"{' '.join(cmd)} failed:\n{done.stderr[-2000:]}")
-    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
-    return {"wall_s": wall, "cpu_s": cpu}
+    err = proc.stderr.read()
+    if proc.returncode != 0:
+        raise SystemExit(f"{' '.join(cmd)} failed:\n{err[-2000:]}")
+    return {"wall_s": wall, "cpu_s": sum(last.values())}
 
 
 def _digest(root: Path) -> str:

@@ -12,12 +12,14 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import tempfile
 import time
 
-import torch
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")  # as the star-vlm commands: set before torch is imported
+import torch  # noqa: E402
 
-from star_vlm.evaluate.records import read_qa
+from star_vlm.evaluate.records import read_qa  # noqa: E402
 from star_vlm.evaluate.synthetic import write_synthetic_qa
 from star_vlm.models.inputs import prompt_batch, train_batch
 from star_vlm.models.loading import set_determinism
@@ -87,7 +89,7 @@ def main() -> None:
         records = read_qa(qa)[:args.records]
         baseline = measure(records, cfg, VisualOptions(d.max_frames, d.max_pixels), args.steps, args.eval_batches)
         configured = measure(records, cfg, VisualOptions.of(d), args.steps, args.eval_batches)
-    result = {"config": args.config, "qa": str(args.qa or f"synthetic {args.frame_size}"),
+    result = {"config": args.config, "load_avg_1_5_15": [round(v, 2) for v in os.getloadavg()], "qa": str(args.qa or f"synthetic {args.frame_size}"),
               "torch_threads": torch.get_num_threads(), "batch_size": cfg.optim.batch_size,
               "baseline": baseline, "config_inputs": configured,
               "train_speedup": round(configured["train_samples_per_s"] / baseline["train_samples_per_s"], 2),

@@ -56,7 +56,7 @@ def _deep_merge(base: dict[str, Any], top: dict[str, Any]) -> dict[str, Any]:
 
 
 def load_rig_config(path: str | Path) -> RigConfig:
-    """Load a rig YAML (keys `camera`, `radar`)."""
+    """Load a rig YAML (keys `camera`, `radar`, `lidar`)."""
     return validate(RigConfig, load_yaml(path), str(path))
 
 

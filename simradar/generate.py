@@ -6,6 +6,7 @@ from the run seed through numpy SeedSequence, so a scene can be redone alone and
 """
 from __future__ import annotations
 
+import contextlib
 import shutil
 from dataclasses import dataclass
 from pathlib import Path
@@ -141,29 +142,32 @@ def generate(config: SimConfig, root: Path, resume: bool = False, overwrite: boo
         raise SimulationInputError(f"workers must be >= 1, got {workers}")
     root = Path(root)
     plans = [scene_plan(config, i) for i in range(config.scenes)]  # validates the timeline before any write
-    prepare_output(root, resume, overwrite, config)
-    root.mkdir(parents=True, exist_ok=True)
-    remove_temp_files(root)
-    write_json_atomic(root / layout.manifest_path(), manifest(config, complete=False))
-    fragments = {i: read_fragment(root, i) for i in range(config.scenes)}
-    todo = [i for i, fragment in fragments.items() if fragment is None]
-    frames = [len(p.camera_timestamps_us) + len(p.radar_timestamps_us) for p in plans]
-    with tqdm(total=sum(frames), unit="frame", disable=not show_progress, dynamic_ncols=True) as bar:
-        bar.update(sum(frames[i] for i in fragments if i not in todo))
-        if workers == 1 and ray_address is None:
-            registry = InstanceRegistry()
-            for scene_index in range(config.scenes):
-                if fragments[scene_index] is None:
-                    bar.set_description(f"scene {scene_index + 1}/{config.scenes}")
-                    fragments[scene_index] = generate_scene(root, config, scene_index, SceneInstances(registry),
-                                                            bar.update)
-                else:
-                    registry.extend(fragments[scene_index]["instances"])
-        else:
+    sharded = workers > 1 or ray_address is not None
+    with contextlib.ExitStack() as stack:
+        if sharded:  # workers started (or the Ray cluster reached) before anything is written
             from simradar.parallel import Backend, generate_sharded
 
-            with Backend(workers, ray_address) as backend:
+            backend = stack.enter_context(Backend(workers, ray_address))
+        prepare_output(root, resume, overwrite, config)
+        root.mkdir(parents=True, exist_ok=True)
+        remove_temp_files(root)
+        write_json_atomic(root / layout.manifest_path(), manifest(config, complete=False))
+        fragments = {i: read_fragment(root, i) for i in range(config.scenes)}
+        todo = [i for i, fragment in fragments.items() if fragment is None]
+        frames = [len(p.camera_timestamps_us) + len(p.radar_timestamps_us) for p in plans]
+        with tqdm(total=sum(frames), unit="frame", disable=not show_progress, dynamic_ncols=True) as bar:
+            bar.update(sum(frames[i] for i in fragments if i not in todo))
+            if not sharded:
+                registry = InstanceRegistry()
+                for scene_index in range(config.scenes):
+                    if fragments[scene_index] is None:
+                        bar.set_description(f"scene {scene_index + 1}/{config.scenes}")
+                        fragments[scene_index] = generate_scene(root, config, scene_index, SceneInstances(registry),
+                                                                bar.update)
+                    else:
+                        registry.extend(fragments[scene_index]["instances"])
+            else:
                 generate_sharded(root, config, fragments, backend, lambda i: bar.update(frames[i]))
-            remove_temp_files(root)  # what a worker killed mid-write left (its scene was rerun)
+                remove_temp_files(root)  # what a worker killed mid-write left (its scene was rerun)
     assemble(root, config, config.scenes)
     return GenerateResult(root, tuple(todo), config.scenes)

@@ -46,6 +46,8 @@ class Backend:
     def __enter__(self) -> "Backend":
         if self.ray_address is None:
             self._pool = LocalPool(self.workers)
+        else:
+            _ray(self.ray_address, self.workers if self.workers > 1 else None)
         return self
 
     def __exit__(self, *exc) -> None:

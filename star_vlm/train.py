@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import logging
 import math
 import shutil
 from pathlib import Path
@@ -223,7 +224,15 @@ def train(cfg: TrainConfig) -> Path:
 def _save_checkpoint(acc, out: Path, step: int, keep: int) -> None:
     """Model, optimizer, scheduler and RNG state under out/checkpoint-STEP; older ones beyond `keep` removed."""
     path = out / f"checkpoint-{step}"
-    acc.save_state(str(path))
+    # The tied input/output embeddings are one tensor saved once; accelerate logs "Removed shared tensor ..." for
+    # that on every save. The checkpoint reloads exactly (test_resume_reproduces_an_uninterrupted_run).
+    quiet = logging.getLogger("accelerate.utils.other")
+    level = quiet.level
+    quiet.setLevel(logging.ERROR)
+    try:
+        acc.save_state(str(path))
+    finally:
+        quiet.setLevel(level)
     if acc.is_main_process:
         (path / "trainer_state.json").write_text(json.dumps({"step": step}) + "\n")
         for old in _checkpoints(out)[:-keep]:

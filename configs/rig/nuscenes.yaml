@@ -37,7 +37,7 @@ radar:
   min_range_m: 0.25
   beam_edge_loss_db: 3.0
   sidelobe_margin_deg: 5.0
-  sidelobe_loss_db: 12.0
+  sidelobe_loss_db: 6.0
   ground_reflection_coefficient: 0.4
   wavelength_m: 0.0039
   reference_snr_db: 5.0
@@ -66,7 +66,7 @@ radar:
   rcs_resolution_dbsm: 0.5
   rcs_limits_dbsm: [-64.0, 63.5]
   clutter_rate_per_sweep: 100.0  # simradar calibrate vs the real reference (urban, see docs/SIM_TO_REAL.md)
-  clutter_rcs_mean_dbsm: 1.0  # simradar calibrate vs the real reference
+  clutter_rcs_mean_dbsm: 3.94  # simradar calibrate vs the real reference
   clutter_rcs_std_db: 4.0
   clutter_velocity_std_mps: 0.1
   ghost_probability: 0.15
@@ -80,7 +80,7 @@ radar:
   dyn_prop_error_rate: 0.01
   low_rcs_threshold_dbsm: 0.0
   child_margin_db: 10.0
-  interference_cells: 2.0
+  interference_cells: 1.6
   ghost_invalid_probability: 0.1
   ambiguity_snr_db: 12.0
   position_rms_floor_m: 0.65
@@ -111,6 +111,7 @@ lidar:
   reference_reflectivity: 0.1
   incidence_exponent: 0.3
   range_noise_m: 0.02
+  intensity_scale: 100.0
   ground_reflectivity: 0.1
   vehicle_reflectivity: 0.15
   guardrail_reflectivity: 0.2

@@ -1,6 +1,6 @@
 """Write one scene as it is generated: camera frames, radar and lidar sweeps and their truth, in time order.
 
-The generation loop hands over each camera frame and radar sweep at its exact timestamp. A sweep whose `visible`
+The generation loop hands over each camera frame, radar sweep and lidar sweep at its exact timestamp. A sweep whose `visible`
 truth refers to a camera frame that comes later waits for it; a camera frame is kept only while a later sweep still
 refers to it, so memory stays flat in the scene length. `finish()` writes the scene's table rows as one atomic
 fragment under .simradar/: a scene without a fragment is unfinished and is redone on resume.
@@ -66,7 +66,7 @@ class SceneWriter:
         self.tables = SceneTables(config.seed, scene_index, scene_name(scene_index), self.logfile, log,
                                   plan.sample_timestamps_us, description=f"simradar {self.export.location}")
         self.ego_motion: list[dict] = []
-        self.key_boxes: dict[int, list[dict]] = {}  # sample -> annotation candidates (boxes at the camera keyframe)
+        self.key_boxes: dict[int, list[dict]] = {}  # sample -> annotation candidates (boxes at the sample time)
         self.key_radar_counts: dict[int, dict[str, int]] = {}  # sample -> radar points per instance token
         self.key_visibility: dict[int, dict[str, float]] = {}  # with a lidar: sample -> visible fraction per token
         self.held_cameras: dict[int, _HeldCamera] = {}

@@ -49,8 +49,10 @@ class LidarConfig(StrictModel):
     incidence_exponent: float = pydantic.Field(0.3, ge=0)
     range_noise_m: float = pydantic.Field(0.02, ge=0)  # 1 sigma, Gaussian (HDL-32E: < 2 cm accuracy)
 
-    # Reflectivity per surface; intensity = 255 * reflectivity * cos(incidence)^k * log-normal speckle (the real
-    # sweep: ground median 13, far returns brighter, retro-reflectors above 100).
+    # Reflectivity per surface; intensity = intensity_scale * reflectivity * cos(incidence)^k * log-normal speckle,
+    # clipped to 0..255 (HDL-32E calibrated reflectivity: 0-100 for diffuse surfaces of 0-100 %; the real
+    # scene-0061 sweep: median 12, mean 19 beyond 1 m).
+    intensity_scale: float = pydantic.Field(100.0, gt=0)
     ground_reflectivity: float = Reflectivity(0.1)  # asphalt
     vehicle_reflectivity: float = Reflectivity(0.15)  # car paint
     guardrail_reflectivity: float = Reflectivity(0.2)  # galvanised steel

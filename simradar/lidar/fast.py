@@ -21,6 +21,9 @@ except ImportError:  # pragma: no cover - depends on the environment
 
 AVAILABLE = numba is not None
 _LN10_OVER_10 = np.log(10.0) / 10.0  # 10 ** (x / 10) = exp(x ln(10) / 10)
+# Fast-math without the flags that assume finite numbers (no-hit ranges are inf): approximate library functions,
+# contraction into fused multiply-adds, reciprocals.
+_FAST = {"afn", "contract", "arcp"}
 
 
 def _slab(o: float, d: float, half: float) -> tuple[float, float]:
@@ -74,7 +77,7 @@ def _cast(origin, direction_ego, cos_yaw, sin_yaw, dt, centre, velocity, yaw, ya
 
 def _finish(origin, direction, range_m, box, cos_inc, box_reflectivity, box_kind, box_body, ground_reflectivity,
             min_range_m, max_range_m, usable_range_m, reference_reflectivity, incidence_exponent, range_noise_m,
-            speckle_db, noise, speckle, rotation, translation, points, true_range, kind, body):
+            intensity_scale, speckle_db, uniforms, rotation, translation, points, true_range, kind, body):
     """Detection, noise, intensity and compensation into the sensor frame at the sweep timestamp, per ray."""
     n_fire, n_beam = direction.shape[0], direction.shape[1]
     for k in range(n_fire):
@@ -88,14 +91,19 @@ def _finish(origin, direction, range_m, box, cos_inc, box_reflectivity, box_kind
             if seen:
                 echo = np.exp(incidence_exponent * np.log(cos_inc[r])) if cos_inc[r] > 0 else 0.0
                 seen = t <= usable_range_m * np.sqrt(rho * echo / reference_reflectivity)
-            m = t + range_noise_m * noise[k, b] if seen else 0.0
+            noise = speckle = 0.0
+            if seen:  # Box-Muller, as returns.box_muller
+                radius = np.sqrt(-2.0 * np.log1p(-uniforms[0, k, b]))
+                noise = radius * np.cos(2.0 * np.pi * uniforms[1, k, b])
+                speckle = radius * np.sin(2.0 * np.pi * uniforms[1, k, b])
+            m = t + range_noise_m * noise if seen else 0.0
             px = origin[k, 0] + m * direction[k, b, 0]
             py = origin[k, 1] + m * direction[k, b, 1]
             pz = origin[k, 2] + m * direction[k, b, 2]
             for i in range(3):
                 points[r, i] = rotation[i, 0] * px + rotation[i, 1] * py + rotation[i, 2] * pz + translation[i]
             if seen:
-                value = 255.0 * rho * echo * np.exp(speckle_db * speckle[k, b] * _LN10_OVER_10)
+                value = intensity_scale * rho * echo * np.exp(speckle_db * speckle * _LN10_OVER_10)
                 points[r, 3] = min(max(np.round(value), 0.0), 255.0)
                 true_range[r] = t
                 kind[r] = box_kind[j] if j >= 0 else KIND_GROUND
@@ -110,11 +118,11 @@ def _finish(origin, direction, range_m, box, cos_inc, box_reflectivity, box_kind
 
 if AVAILABLE:
     _slab = numba.njit(cache=True, inline="always")(_slab)
-    _cast = numba.njit(cache=True)(_cast)
-    _finish = numba.njit(cache=True)(_finish)
+    _cast = numba.njit(cache=True, fastmath=_FAST)(_cast)
+    _finish = numba.njit(cache=True, fastmath=_FAST)(_finish)
 
 
-def trace(rays: Rays, sb, lidar: LidarConfig, noise: np.ndarray, speckle: np.ndarray,
+def trace(rays: Rays, sb, lidar: LidarConfig, uniforms: np.ndarray,
           to_sensor: RigidTransform) -> tuple[np.ndarray, ...]:
     """Compiled `model.trace_numpy`: (points (N, 5) float32, true range (N,), kind (N,) uint8, body (N,) int64)."""
     n_fire, n_beam = rays.shape
@@ -131,6 +139,7 @@ def trace(rays: Rays, sb, lidar: LidarConfig, noise: np.ndarray, speckle: np.nda
     kind, body = np.empty(n, np.uint8), np.empty(n, np.int64)
     _finish(rays.origin_global_m, direction, range_m, box, cos_inc, sb.reflectivity, sb.kind, sb.body,
             lidar.ground_reflectivity, lidar.min_range_m, lidar.max_range_m, lidar.usable_range_m,
-            lidar.reference_reflectivity, lidar.incidence_exponent, lidar.range_noise_m, lidar.intensity_speckle_db,
-            noise, speckle, to_sensor.rotation, to_sensor.translation_m, points, true_range, kind, body)
+            lidar.reference_reflectivity, lidar.incidence_exponent, lidar.range_noise_m, lidar.intensity_scale,
+            lidar.intensity_speckle_db, uniforms, to_sensor.rotation, to_sensor.translation_m, points,
+            true_range, kind, body)
     return points, true_range, kind, body

@@ -45,8 +45,16 @@ def detected(range_m: np.ndarray, reflectivity: np.ndarray, cos_incidence: np.nd
 
 def intensity(reflectivity: np.ndarray, cos_incidence: np.ndarray, lidar: LidarConfig,
               speckle_normal: np.ndarray) -> np.ndarray:
-    """Integer intensity 0..255 (float32, as nuScenes): 255 rho cos(incidence)^k, times a log-normal speckle of
-    `intensity_speckle_db` per unit of the standard normal draws `speckle_normal`."""
+    """Integer intensity 0..255 (float32, as nuScenes): intensity_scale rho cos(incidence)^k, times a log-normal
+    speckle of `intensity_speckle_db` per unit of the standard normal draws `speckle_normal`."""
     speckle = 10.0 ** (lidar.intensity_speckle_db * speckle_normal / 10.0)
-    echo = 255.0 * reflectivity * cos_incidence ** lidar.incidence_exponent * speckle
+    echo = lidar.intensity_scale * reflectivity * cos_incidence ** lidar.incidence_exponent * speckle
     return np.clip(np.round(echo), 0, 255).astype(np.float32)
+
+
+def box_muller(u1: np.ndarray, u2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Two independent standard normal arrays from two uniform [0, 1) arrays (Box-Muller; uniforms are 6x
+    cheaper to draw than normals, and the compiled path turns only the returning rays' into normals)."""
+    radius = np.sqrt(-2.0 * np.log1p(-u1))  # 1 - u1 in (0, 1]
+    angle = 2.0 * np.pi * u2
+    return radius * np.cos(angle), radius * np.sin(angle)

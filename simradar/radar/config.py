@@ -51,7 +51,7 @@ class RadarConfig(StrictModel):
     # Side lobes: a point up to this far outside a zone's azimuth edge (within its range) is still seen, with
     # `sidelobe_loss_db` less gain; the sensor flags such clusters invalid (0x07, outside the field of view).
     sidelobe_margin_deg: float = pydantic.Field(5.0, ge=0)
-    sidelobe_loss_db: float = pydantic.Field(12.0, ge=0)
+    sidelobe_loss_db: float = pydantic.Field(6.0, ge=0)
     # Ground multipath: the direct ray and its reflection off the road (two-ray model) interfere; the two-way
     # power factor |1 + rho exp(j 2 pi dL / lambda)|^4 with path difference dL = 2 h_sensor h_point / R.
     ground_reflection_coefficient: Probability = 0.4  # |rho| of asphalt at grazing incidence
@@ -94,7 +94,7 @@ class RadarConfig(StrictModel):
     # Clutter (kind 2): a Poisson count per sweep of weak returns without a modelled body: CFAR false alarms and the
     # small static scatterers of a street (kerbs, drains, railings, vegetation); static-looking.
     clutter_rate_per_sweep: float = pydantic.Field(100.0, ge=0)  # calibrated (docs/SIM_TO_REAL.md)
-    clutter_rcs_mean_dbsm: float = 1.0
+    clutter_rcs_mean_dbsm: float = 3.94  # calibrated (docs/SIM_TO_REAL.md)
     clutter_rcs_std_db: float = pydantic.Field(4.0, ge=0)
     clutter_velocity_std_mps: float = pydantic.Field(0.1, ge=0)  # of its apparent ego-compensated radial velocity
 
@@ -112,7 +112,7 @@ class RadarConfig(StrictModel):
     dyn_prop_error_rate: Probability = 0.01  # any point given a wrong class
     low_rcs_threshold_dbsm: float = 0.0  # below: 0x04 valid cluster with low RCS
     child_margin_db: float = pydantic.Field(10.0, ge=0)  # an unresolved neighbour this much stronger: 0x09 child
-    interference_cells: float = pydantic.Field(2.0, gt=0)  # neighbours within this many resolution cells interfere
+    interference_cells: float = pydantic.Field(1.6, gt=0)  # neighbours within this many resolution cells interfere
     ghost_invalid_probability: Probability = 0.1  # a multipath ghost recognised as such (0x06 mirror)
     ambiguity_snr_db: float = 12.0  # P(Doppler ambiguity unresolved, ambig_state 1) = exp(-SNR / this), linear
     # Reported standard deviations (the *_rms codes, fields.py): (scale x cell) / sqrt(SNR), the Cramer-Rao form,

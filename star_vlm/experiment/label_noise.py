@@ -94,7 +94,8 @@ def summarise(results: dict[str, dict[int, dict]]) -> dict[str, Any]:
     out: dict[str, Any] = {}
     seeds = sorted(results["pipeline"])
     for name, path in METRICS:
-        values = {v: np.array([_get(results[v][s], path) for s in seeds], dtype=float) for v in results}
+        values = {v: np.array([np.nan if _get(results[v][s], path) is None else _get(results[v][s], path)
+                               for s in seeds], dtype=float) for v in results}
         gap = values["truth"] - values["pipeline"]
         out[name] = {v: {"mean": float(np.nanmean(x)), "std": float(np.nanstd(x, ddof=1)) if len(x) > 1 else None,
                          "per_seed": x.tolist()} for v, x in values.items()}
@@ -106,6 +107,8 @@ def summarise(results: dict[str, dict[int, dict]]) -> dict[str, Any]:
 
 def _report(summary: dict, cfg: LabelNoiseConfig, counts: dict, elapsed_s: float, load: list) -> str:
     def pm(d):
+        if not np.isfinite(d["mean"]):
+            return "N/A"
         return f"{d['mean']:.3f} ± {d['std']:.3f}" if d["std"] is not None else f"{d['mean']:.3f}"
 
     rows = ["| Metric (vs truth, held-out) | pipeline labels | truth labels | gap (truth - pipeline), paired |",

@@ -65,15 +65,20 @@ def n_visual_items(record: QARecord, options: VisualOptions) -> int:
     return per_view * (2 if options.marker_crop_px and record.pixel is not None else 1)
 
 
+def crop_origin(pixel: tuple[int, int], width: int, height: int, side: int) -> tuple[int, int]:
+    """Top-left corner (x0, y0) of the side x side window centred on pixel, shifted to stay inside the image."""
+    return (int(np.clip(pixel[0] - side // 2, 0, max(0, width - side))),
+            int(np.clip(pixel[1] - side // 2, 0, max(0, height - side))))
+
+
 def _crop(image_rgb: np.ndarray, pixel: tuple[int, int], side: int) -> np.ndarray:
     """(side, side, 3) window centred on pixel (x, y), shifted to stay inside the image (edge-padded if smaller)."""
     h, w = image_rgb.shape[:2]
     if h < side or w < side:
         image_rgb = np.pad(image_rgb, ((0, max(0, side - h)), (0, max(0, side - w)), (0, 0)), mode="edge")
         h, w = image_rgb.shape[:2]
-    x0 = int(np.clip(pixel[0] - side // 2, 0, w - side))
-    y0 = int(np.clip(pixel[1] - side // 2, 0, h - side))
-    return image_rgb[y0:y0 + side, x0:x0 + side]
+    x0, y0 = crop_origin(pixel, w, h, side)
+    return image_rgb[y0:y0 + side, x0:x0 + side].copy()  # a copy: a view would keep the whole frame alive
 
 
 class VisualEncoder:
@@ -133,7 +138,7 @@ class VisualEncoder:
         fresh = dict(zip(missing, self._process([self._load(p, record) for p in missing]))) if missing else {}
         for p, value in fresh.items():
             if self.options.cache_images and p in self._shared:
-                self._frames[p] = value
+                self._frames[p] = (value[0].copy(), value[1])  # a copy: a view keeps the whole call alive
         return [self._frames.get(p) or fresh[p] for p in paths]
 
     def _record_crops(self, record: QARecord) -> list[np.ndarray]:
@@ -160,16 +165,17 @@ class VisualEncoder:
             crops.append(_crop(key, record.pixel, side))
             return crops
         h, w = key.shape[:2]
+        if h < side or w < side:  # smaller than the crop: draw on the whole (small) frame
+            crops.append(_crop(draw_arrow(key, record.pixel, record.marker), record.pixel, side))
+            return crops
         # Drawn on a window of twice the crop side around the pixel, not the whole image (cost per record): the
         # window reaches the image edge or extends past the arrow's length, so the arrow direction is the one the
-        # bench chooses on the whole image.
-        pad = side
-        x0, y0 = max(0, record.pixel[0] - pad), max(0, record.pixel[1] - pad)
-        window = key[y0:min(h, record.pixel[1] + pad), x0:min(w, record.pixel[0] + pad)]
-        marked = draw_arrow(window, (record.pixel[0] - x0, record.pixel[1] - y0), record.marker)
-        full = key.copy()
-        full[y0:y0 + window.shape[0], x0:x0 + window.shape[1]] = marked
-        crops.append(_crop(full, record.pixel, side))
+        # bench chooses on the whole image; the crop lies inside the window.
+        x, y = record.pixel
+        wx0, wy0 = max(0, x - side), max(0, y - side)
+        marked = draw_arrow(key[wy0:min(h, y + side), wx0:min(w, x + side)], (x - wx0, y - wy0), record.marker)
+        cx0, cy0 = crop_origin(record.pixel, w, h, side)
+        crops.append(marked[cy0 - wy0:cy0 - wy0 + side, cx0 - wx0:cx0 - wx0 + side].copy())
         return crops
 
     # --- preparation -------------------------------------------------------------------------------------------

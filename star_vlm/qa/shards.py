@@ -120,12 +120,6 @@ def _worker_shard(task: ShardTask) -> ShardResult:
     return bench_shard(task, _dataset(task.dataroot, task.version))
 
 
-def _worker_init() -> None:
-    import cv2
-
-    cv2.setNumThreads(1)  # one process per core: OpenCV's own threads would only compete
-
-
 def run_shards(tasks: list[ShardTask], nusc: NuScenes, workers: int = 1,
                ray_address: str | None = None) -> Iterator[ShardResult]:
     """ShardResults in task order: in this process (workers 1), a forked process pool, or Ray tasks."""
@@ -142,9 +136,18 @@ def run_shards(tasks: list[ShardTask], nusc: NuScenes, workers: int = 1,
 
 
 def _pool_results(tasks: list[ShardTask], workers: int) -> Iterator[ShardResult]:
-    # fork: the workers inherit the tables and the annotation index opened here instead of reading them again
-    with multiprocessing.get_context("fork").Pool(min(workers, len(tasks)), initializer=_worker_init) as pool:
-        yield from pool.imap(_worker_shard, tasks)
+    """fork: the workers inherit the tables and the annotation index opened here instead of reading them again.
+    OpenCV is set to one thread here, before the fork: a child must never touch a thread pool the parent had
+    running (calling cv2.setNumThreads in a forked child deadlocks)."""
+    import cv2
+
+    threads = cv2.getNumThreads()
+    cv2.setNumThreads(1)
+    try:
+        with multiprocessing.get_context("fork").Pool(min(workers, len(tasks))) as pool:
+            yield from pool.imap(_worker_shard, tasks)
+    finally:
+        cv2.setNumThreads(threads)
 
 
 def _ray_results(tasks: list[ShardTask], address: str, workers: int) -> Iterator[ShardResult]:
@@ -168,5 +171,7 @@ def _ray_results(tasks: list[ShardTask], address: str, workers: int) -> Iterator
 
 
 def _ray_shard(task: ShardTask) -> ShardResult:
-    _worker_init()
+    import cv2
+
+    cv2.setNumThreads(1)  # a fresh process (not forked): one task per CPU, OpenCV's own threads would only compete
     return _worker_shard(task)
