@@ -17,6 +17,12 @@ devkit and pipeline run on the same --slice keyframes (best of --repeats, interl
 seconds are measured too: on a machine shared with other jobs the wall time says little, while CPU time per
 keyframe / workers is the wall time on free cores (the fixed part, tables and index, runs in one process).
 
+Measured 2026-12-15 15:27 UTC on this 2-core machine shared with other sessions (load average 12.9 -> 6.8), a 24-sample
+sim export copied to 34,008 keyframes, --slice 300, --workers 2: tables 11.4 s, annotation index 2.3 s; devkit
+1,621 keyframes/s, pipeline 3,164 keyframes/s (1.95x, goal 20x: not met); bench command 43.6 ms wall and 29.9 ms CPU
+per keyframe, 17 s fixed: 34k keyframes in an estimated 1,498 s = 22.7 keyframes/s (goal 19), 65 keyframes/s on two
+free cores; 0.60 MB written per keyframe (three 4:2:0 frames, the JSONL lines).
+
     python benchmarks/bench_pipeline.py --dataroot DIR [--version v1.0-sim] [--keyframes 34000] [--slice 400]
         [--workers 2] [--out result.json]
 """

@@ -78,8 +78,10 @@ class DopplerParams(StrictModel):
 
 
 class CombinedParams(StrictModel):
-    """Filter `combined`: boxes, then doppler, then (when the sample has LIDAR_TOP) lidar_depth; all must keep."""
+    """Filter `combined`: boxes (except strong returns), doppler and, where the sample has LIDAR_TOP, lidar_depth;
+    a point is kept only if every test keeps it."""
 
+    strong_return_rcs_dbsm: float | None = 10.0  # boxes never occlude a return this strong (null: no exemption)
     boxes: BoxesParams = BoxesParams()
     doppler: DopplerParams = DopplerParams()
     lidar_depth: LidarDepthParams = LidarDepthParams()

@@ -36,8 +36,9 @@ filter:                  # radar occlusion filter (docs/FILTERS.md); name select
   doppler:               # compensated radial velocity matches neither a box nor static scenery
     velocity_tolerance_mps: 0.5
     box_margin_m: 1.0
-  combined:              # boxes AND doppler AND lidar_depth (lidar where the sample has it: auto | always | never)
-    use_lidar: auto
+  combined:              # boxes (not for rcs >= strong_return_rcs_dbsm) AND doppler AND lidar_depth (docs/FILTERS.md)
+    strong_return_rcs_dbsm: 10.0   # null: boxes judge every point
+    use_lidar: auto      # auto: where the sample has LIDAR_TOP | always | never
 anno:
   category_prefixes: [vehicle., human.pedestrian.]
   iou_threshold: 0.3     # paper

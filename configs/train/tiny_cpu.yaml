@@ -1,7 +1,9 @@
-# The CPU default: a tiny randomly initialised Qwen3-VL (real architecture, ~2M parameters) trained from scratch
-# on STAR-Bench radar records, jointly on motion, radial velocity and ego velocity. Budget: ~6-8 min on 2 CPU cores
-# (0.3-0.4 s per step of 16 records when the machine is otherwise idle).
-# `star-vlm train --config configs/train/tiny_cpu.yaml --qa BENCH/qa_radar.jsonl --qa BENCH/qa_ego.jsonl --out OUT`
+# The CPU default: a tiny randomly initialised Qwen3-VL (real architecture, ~1.5 M parameters) trained from scratch
+# on STAR-Bench radar, anno and ego records, jointly on motion, radial velocity and ego velocity, with the input
+# options of docs/TRAINING.md (cached patches, 64 px marker crops, the 2 frames stacked in one temporal patch).
+# Budget: ~7 min of the main job's 15 on 2 idle CPU cores (benchmarks/bench_train.py measures the step rate).
+# `star-vlm train --config configs/train/tiny_cpu.yaml --qa BENCH/qa_radar.jsonl --qa BENCH/qa_anno.jsonl
+#  --qa BENCH/qa_ego.jsonl --out OUT`
 seed: 0
 output_dir: runs/tiny_cpu
 model:
@@ -24,7 +26,7 @@ model:
   gradient_checkpointing: false
   bf16: false
 data:
-  qa_files: [bench/qa_radar.jsonl, bench/qa_ego.jsonl]
+  qa_files: [bench/qa_radar.jsonl, bench/qa_anno.jsonl, bench/qa_ego.jsonl]
   split: train
   sources: [radar, anno, ego]
   mixture: {motion: 0.3, radial_velocity: 0.5, ego_velocity: 0.2}

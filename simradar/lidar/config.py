@@ -49,7 +49,7 @@ class LidarConfig(StrictModel):
     incidence_exponent: float = pydantic.Field(0.3, ge=0)
     range_noise_m: float = pydantic.Field(0.02, ge=0)  # 1 sigma, Gaussian (HDL-32E: < 2 cm accuracy)
 
-    # Reflectivity per surface; intensity = intensity_scale * reflectivity * cos(incidence)^k * log-normal speckle,
+    # Reflectivity per surface; intensity = intensity_scale * reflectivity * cos(incidence)^k * speckle (dB-uniform),
     # clipped to 0..255 (HDL-32E calibrated reflectivity: 0-100 for diffuse surfaces of 0-100 %; the real
     # scene-0061 sweep: median 12, mean 19 beyond 1 m).
     intensity_scale: float = pydantic.Field(100.0, gt=0)
@@ -63,7 +63,7 @@ class LidarConfig(StrictModel):
     # 0.5-0.9 m). Its points are kept, as in nuScenes (kind KIND_EGO in truth).
     ego_roof_center_ego_m: tuple[float, float, float] = (0.94, 0.0, 0.76)
     ego_roof_size_wlh_m: tuple[float, float, float] = (1.3, 1.3, 1.52)
-    intensity_speckle_db: float = pydantic.Field(2.0, ge=0)  # std of the per-point intensity fluctuation
+    intensity_speckle_db: float = pydantic.Field(2.0, ge=0)  # std of the per-point fluctuation (uniform in dB)
 
     @pydantic.model_validator(mode="after")
     def _cross_checks(self) -> "LidarConfig":

@@ -12,6 +12,7 @@ import numpy as np
 from simradar.geometry import RigidTransform
 from simradar.lidar.config import LidarConfig
 from simradar.lidar.raycast import Rays, candidate_ranges
+from simradar.lidar.returns import SQRT3
 from simradar.world import KIND_GROUND, KIND_NO_RETURN
 
 try:
@@ -33,17 +34,19 @@ def _slab(o: float, d: float, half: float) -> tuple[float, float]:
     return min(t1, t2), max(t1, t2)
 
 
+def _to_global(direction_ego, cos_yaw, sin_yaw, k: int, b: int) -> tuple[float, float]:
+    """x, y of ray (k, b) in the global frame (as `Rays.direction_global`)."""
+    ex, ey = direction_ego[k, b, 0], direction_ego[k, b, 1]
+    return cos_yaw[k] * ex - sin_yaw[k] * ey, sin_yaw[k] * ex + cos_yaw[k] * ey
+
+
 def _cast(origin, direction_ego, cos_yaw, sin_yaw, dt, centre, velocity, yaw, yaw_rate, size_wlh,
           k_first, span, b_lo, n_b, range_m, box, cos_inc):
     """Nearest hit per ray: the ground z = 0 first, then every box over its candidate block (ties: first box)."""
     n_fire, n_beam = direction_ego.shape[0], direction_ego.shape[1]
-    direction = np.empty((n_fire, n_beam, 3))
     for k in range(n_fire):
         for b in range(n_beam):
-            ex, ey, ez = direction_ego[k, b, 0], direction_ego[k, b, 1], direction_ego[k, b, 2]
-            direction[k, b, 0] = cos_yaw[k] * ex - sin_yaw[k] * ey
-            direction[k, b, 1] = sin_yaw[k] * ex + cos_yaw[k] * ey
-            direction[k, b, 2] = ez
+            ez = direction_ego[k, b, 2]  # the yaw turn leaves z alone
             r = k * n_beam + b
             if ez < 0 and origin[k, 2] > 0:
                 range_m[r] = -origin[k, 2] / ez
@@ -59,9 +62,10 @@ def _cast(origin, direction_ego, cos_yaw, sin_yaw, dt, centre, velocity, yaw, ya
             rz = origin[k, 2] - centre[j, 2]
             ox, oy = c * rx + s * ry, -s * rx + c * ry
             for b in range(b_lo[j], b_lo[j] + n_b[j]):
-                dx = c * direction[k, b, 0] + s * direction[k, b, 1]
-                dy = -s * direction[k, b, 0] + c * direction[k, b, 1]
-                dz = direction[k, b, 2]
+                gx, gy = _to_global(direction_ego, cos_yaw, sin_yaw, k, b)
+                dx = c * gx + s * gy
+                dy = -s * gx + c * gy
+                dz = direction_ego[k, b, 2]
                 x_lo, x_hi = _slab(ox, dx, hx)
                 y_lo, y_hi = _slab(oy, dy, hy)
                 z_lo, z_hi = _slab(rz, dz, hz)
@@ -72,14 +76,14 @@ def _cast(origin, direction_ego, cos_yaw, sin_yaw, dt, centre, velocity, yaw, ya
                     range_m[r] = t_near
                     box[r] = j
                     cos_inc[r] = abs(dx if x_lo == t_near else (dy if y_lo == t_near else dz))
-    return direction
 
 
-def _finish(origin, direction, range_m, box, cos_inc, box_reflectivity, box_kind, box_body, ground_reflectivity,
-            min_range_m, max_range_m, usable_range_m, reference_reflectivity, incidence_exponent, range_noise_m,
-            intensity_scale, speckle_db, uniforms, rotation, translation, points, true_range, kind, body):
+def _finish(origin, direction_ego, cos_yaw, sin_yaw, range_m, box, cos_inc, box_reflectivity, box_kind, box_body,
+            ground_reflectivity, min_range_m, max_range_m, usable_range_m, reference_reflectivity, incidence_exponent,
+            range_noise_m, intensity_scale, speckle_db, noise, speckle, rotation, translation, points, true_range,
+            kind, body):
     """Detection, noise, intensity and compensation into the sensor frame at the sweep timestamp, per ray."""
-    n_fire, n_beam = direction.shape[0], direction.shape[1]
+    n_fire, n_beam = direction_ego.shape[0], direction_ego.shape[1]
     for k in range(n_fire):
         for b in range(n_beam):
             r = k * n_beam + b
@@ -91,19 +95,16 @@ def _finish(origin, direction, range_m, box, cos_inc, box_reflectivity, box_kind
             if seen:
                 echo = np.exp(incidence_exponent * np.log(cos_inc[r])) if cos_inc[r] > 0 else 0.0
                 seen = t <= usable_range_m * np.sqrt(rho * echo / reference_reflectivity)
-            noise = speckle = 0.0
-            if seen:  # Box-Muller, as returns.box_muller
-                radius = np.sqrt(-2.0 * np.log1p(-uniforms[0, k, b]))
-                noise = radius * np.cos(2.0 * np.pi * uniforms[1, k, b])
-                speckle = radius * np.sin(2.0 * np.pi * uniforms[1, k, b])
-            m = t + range_noise_m * noise if seen else 0.0
-            px = origin[k, 0] + m * direction[k, b, 0]
-            py = origin[k, 1] + m * direction[k, b, 1]
-            pz = origin[k, 2] + m * direction[k, b, 2]
+            m = t + range_noise_m * noise[k, b] if seen else 0.0
+            gx, gy = _to_global(direction_ego, cos_yaw, sin_yaw, k, b)
+            px = origin[k, 0] + m * gx
+            py = origin[k, 1] + m * gy
+            pz = origin[k, 2] + m * direction_ego[k, b, 2]
             for i in range(3):
                 points[r, i] = rotation[i, 0] * px + rotation[i, 1] * py + rotation[i, 2] * pz + translation[i]
             if seen:
-                value = intensity_scale * rho * echo * np.exp(speckle_db * speckle * _LN10_OVER_10)
+                speckle_k = np.exp(speckle_db * SQRT3 * (2.0 * speckle[k, b] - 1.0) * _LN10_OVER_10)
+                value = intensity_scale * rho * echo * speckle_k
                 points[r, 3] = min(max(np.round(value), 0.0), 255.0)
                 true_range[r] = t
                 kind[r] = box_kind[j] if j >= 0 else KIND_GROUND
@@ -118,11 +119,12 @@ def _finish(origin, direction, range_m, box, cos_inc, box_reflectivity, box_kind
 
 if AVAILABLE:
     _slab = numba.njit(cache=True, inline="always")(_slab)
+    _to_global = numba.njit(cache=True, inline="always")(_to_global)
     _cast = numba.njit(cache=True, fastmath=_FAST)(_cast)
     _finish = numba.njit(cache=True, fastmath=_FAST)(_finish)
 
 
-def trace(rays: Rays, sb, lidar: LidarConfig, uniforms: np.ndarray,
+def trace(rays: Rays, sb, lidar: LidarConfig, noise: np.ndarray, speckle: np.ndarray,
           to_sensor: RigidTransform) -> tuple[np.ndarray, ...]:
     """Compiled `model.trace_numpy`: (points (N, 5) float32, true range (N,), kind (N,) uint8, body (N,) int64)."""
     n_fire, n_beam = rays.shape
@@ -131,15 +133,15 @@ def trace(rays: Rays, sb, lidar: LidarConfig, uniforms: np.ndarray,
     range_m, box, cos_inc = np.full(n, np.inf), np.full(n, -1, np.int64), np.zeros(n)
     k_first, span, b_lo, n_b = (np.ascontiguousarray(a, dtype=np.int64)
                                 for a in candidate_ranges(rays, boxes, lidar.max_range_m))
-    direction = _cast(rays.origin_global_m, np.ascontiguousarray(rays.direction_ego), rays.cos_yaw, rays.sin_yaw,
-                      rays.time_before_end_s, boxes.center_global_m, boxes.velocity_global_mps,
-                      boxes.yaw_global_rad, boxes.yaw_rate_radps, boxes.size_wlh_m, k_first, span, b_lo, n_b,
-                      range_m, box, cos_inc)
+    direction_ego = np.ascontiguousarray(rays.direction_ego)
+    _cast(rays.origin_global_m, direction_ego, rays.cos_yaw, rays.sin_yaw, rays.time_before_end_s,
+          boxes.center_global_m, boxes.velocity_global_mps, boxes.yaw_global_rad, boxes.yaw_rate_radps,
+          boxes.size_wlh_m, k_first, span, b_lo, n_b, range_m, box, cos_inc)
     points, true_range = np.empty((n, 5), np.float32), np.empty(n)
     kind, body = np.empty(n, np.uint8), np.empty(n, np.int64)
-    _finish(rays.origin_global_m, direction, range_m, box, cos_inc, sb.reflectivity, sb.kind, sb.body,
-            lidar.ground_reflectivity, lidar.min_range_m, lidar.max_range_m, lidar.usable_range_m,
+    _finish(rays.origin_global_m, direction_ego, rays.cos_yaw, rays.sin_yaw, range_m, box, cos_inc, sb.reflectivity,
+            sb.kind, sb.body, lidar.ground_reflectivity, lidar.min_range_m, lidar.max_range_m, lidar.usable_range_m,
             lidar.reference_reflectivity, lidar.incidence_exponent, lidar.range_noise_m, lidar.intensity_scale,
-            lidar.intensity_speckle_db, uniforms, to_sensor.rotation, to_sensor.translation_m, points,
+            lidar.intensity_speckle_db, noise, speckle, to_sensor.rotation, to_sensor.translation_m, points,
             true_range, kind, body)
     return points, true_range, kind, body

@@ -104,17 +104,17 @@ def sweep_rays(snapshot: WorldSnapshot, lidar: LidarConfig, firings: int) -> ray
                         np.arctan2(flat[:, 1], flat[:, 0]) + yaw, beams.elevations_rad(lidar), tilt)
 
 
-def trace_numpy(rays: raycast.Rays, sb: SweepBoxes, lidar: LidarConfig, uniforms: np.ndarray,
+def trace_numpy(rays: raycast.Rays, sb: SweepBoxes, lidar: LidarConfig, noise: np.ndarray, speckle: np.ndarray,
                 to_sensor: RigidTransform) -> tuple[np.ndarray, ...]:
     """Steps 3-5 in numpy: (points (N, 5) float32, true range (N,), kind (N,) uint8, body (N,) int64).
 
-    `uniforms` (2, F, B) in [0, 1) become each ray's range noise and intensity speckle (`returns.box_muller`)."""
+    `noise` (F, B): standard normal draws per ray for the range noise; `speckle` (F, B): uniform draws in [0, 1)
+    for the intensity speckle."""
     hits = raycast.nearest(raycast.ground_hits(rays), raycast.box_hits(rays, sb.boxes, lidar.max_range_m))
     on_box = hits.box >= 0
     box = np.maximum(hits.box, 0)
     reflectivity = np.where(on_box, sb.reflectivity[box], lidar.ground_reflectivity)
     seen = returns.detected(hits.range_m, reflectivity, hits.cos_incidence, lidar)
-    noise, speckle = returns.box_muller(uniforms[0], uniforms[1])
     measured_m = np.where(seen, hits.range_m + lidar.range_noise_m * noise, 0.0)
     intensity = np.where(seen, returns.intensity(reflectivity, hits.cos_incidence, lidar, speckle), 0.0)
     points_global = rays.origin_global_m[:, None, :] + measured_m[..., None] * rays.direction_global
@@ -139,8 +139,9 @@ def simulate_sweep(snapshot: WorldSnapshot, lidar: LidarConfig, rng: np.random.G
     rays = sweep_rays(snapshot, lidar, firings)
     world = snapshot.all_boxes
     sb = sweep_boxes(world, snapshot, lidar)
-    uniforms = rng.random((2, *rays.shape))  # per ray: range noise and intensity speckle (Box-Muller)
+    noise = rng.standard_normal(rays.shape, dtype=np.float32)  # range noise, in units of range_noise_m
+    speckle = rng.random(rays.shape, dtype=np.float32)  # intensity speckle (uniform in dB: 6x cheaper to draw)
     to_sensor = snapshot.ego.pose.compose(lidar.extrinsic).inverse()
     trace = fast.trace if use_numba and fast.AVAILABLE else trace_numpy
-    points, range_m, kind, body = trace(rays, sb, lidar, uniforms, to_sensor)
+    points, range_m, kind, body = trace(rays, sb, lidar, noise, speckle, to_sensor)
     return LidarSweep(int(snapshot.timestamp_us), points, range_m, kind, body, world.ids, firings)

@@ -35,7 +35,8 @@ def _reflectivity_of(categories: tuple[str, ...], lidar: LidarConfig) -> np.ndar
     return out
 
 
-def detected(range_m: np.ndarray, reflectivity: np.ndarray, cos_incidence: np.ndarray, lidar: LidarConfig) -> np.ndarray:
+def detected(range_m: np.ndarray, reflectivity: np.ndarray, cos_incidence: np.ndarray,
+             lidar: LidarConfig) -> np.ndarray:
     """Inside the range gate and bright enough: range <= usable_range * sqrt(rho cos^k / rho_ref) (echo ~ rho cos^k
     / R^2)."""
     reach_m = lidar.usable_range_m * np.sqrt(reflectivity * cos_incidence ** lidar.incidence_exponent
@@ -43,18 +44,15 @@ def detected(range_m: np.ndarray, reflectivity: np.ndarray, cos_incidence: np.nd
     return (range_m >= lidar.min_range_m) & (range_m <= np.minimum(reach_m, lidar.max_range_m))
 
 
+SQRT3 = float(np.sqrt(3.0))  # a uniform variable on [-sqrt(3) s, sqrt(3) s] has std s
+
+
 def intensity(reflectivity: np.ndarray, cos_incidence: np.ndarray, lidar: LidarConfig,
-              speckle_normal: np.ndarray) -> np.ndarray:
-    """Integer intensity 0..255 (float32, as nuScenes): intensity_scale rho cos(incidence)^k, times a log-normal
-    speckle of `intensity_speckle_db` per unit of the standard normal draws `speckle_normal`."""
-    speckle = 10.0 ** (lidar.intensity_speckle_db * speckle_normal / 10.0)
+              speckle_uniform: np.ndarray) -> np.ndarray:
+    """Integer intensity 0..255 (float32, as nuScenes): intensity_scale rho cos(incidence)^k, times a speckle
+    uniform in dB with std `intensity_speckle_db`, from the uniform [0, 1) draws `speckle_uniform`."""
+    speckle_db = lidar.intensity_speckle_db * SQRT3 * (2.0 * speckle_uniform - 1.0)
+    speckle = 10.0 ** (speckle_db / 10.0)
     echo = lidar.intensity_scale * reflectivity * cos_incidence ** lidar.incidence_exponent * speckle
     return np.clip(np.round(echo), 0, 255).astype(np.float32)
 
-
-def box_muller(u1: np.ndarray, u2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Two independent standard normal arrays from two uniform [0, 1) arrays (Box-Muller; uniforms are 6x
-    cheaper to draw than normals, and the compiled path turns only the returning rays' into normals)."""
-    radius = np.sqrt(-2.0 * np.log1p(-u1))  # 1 - u1 in (0, 1]
-    angle = 2.0 * np.pi * u2
-    return radius * np.cos(angle), radius * np.sin(angle)

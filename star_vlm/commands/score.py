@@ -21,7 +21,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _score_tad(args: argparse.Namespace) -> int:
-    import json
     from pathlib import Path
 
     from star_vlm.errors import StarVLMError
@@ -37,7 +36,11 @@ def _score_tad(args: argparse.Namespace) -> int:
     metrics = score_tad(records, predictions)
     metrics["score"] = {"tad_file": args.tad, "predictions": args.pred}
     write_json(Path(args.out) / "tad_metrics.json", metrics)
-    print(json.dumps(metrics, indent=2))
+    for kind in ("exact_vqa", "mcq"):
+        if kind in metrics:
+            m = metrics[kind]
+            print(f"{kind:9s} n {m['n']:5d}  accuracy {m['accuracy']:.3f}  missing {m['n_missing']}")
+    print(f"metrics (all numbers): {Path(args.out) / 'tad_metrics.json'}")
     return 0
 
 

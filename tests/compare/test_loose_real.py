@@ -30,7 +30,8 @@ def test_size_list_gives_the_404_front_keyframe_counts():
     expected = np.array([(int(size) - 4096) / 43 for _, size in lines])
     assert len(counts) == 404
     np.testing.assert_array_equal(np.sort(counts), np.sort(expected))
-    assert np.mean(counts == 125) == pytest.approx(0.755, abs=0.001) and np.mean(counts) == pytest.approx(120.4, abs=0.05)
+    assert np.mean(counts == 125) == pytest.approx(0.755, abs=0.001)
+    assert np.mean(counts) == pytest.approx(120.4, abs=0.05)
 
 
 @pytest.fixture

@@ -56,3 +56,20 @@ def test_score_command_mismatched_ids(qa, tmp_path, capsys):
     pred.write_text(json.dumps({"id": "nope", "prediction": "moving"}) + "\n")
     assert cli(["score", "--qa", str(qa), "--pred", str(pred), "--out", str(tmp_path / "out")]) == 2
     assert "not in the QA file" in capsys.readouterr().err
+
+
+def test_score_prints_a_short_table_not_json(tmp_path, capsys):
+    import json as _json
+
+    from star_vlm.cli import main as cli
+    from star_vlm.evaluate.synthetic import write_synthetic_qa
+
+    qa = write_synthetic_qa(tmp_path / "qa", n=6, seed=0, split="eval")
+    pred = tmp_path / "pred.jsonl"
+    ids = [_json.loads(line)["id"] for line in qa.read_text().splitlines()]
+    pred.write_text("".join(_json.dumps({"id": i, "prediction": "The point has motion state static."}) + "\n"
+                            for i in ids))
+    assert cli(["score", "--qa", str(qa), "--pred", str(pred), "--out", str(tmp_path / "o")]) == 0
+    printed = capsys.readouterr().out.splitlines()
+    assert len(printed) <= 12 and not any(line.lstrip().startswith("{") for line in printed)
+    assert printed[-1].endswith("metrics.json") and (tmp_path / "o" / "metrics.json").is_file()

@@ -65,7 +65,7 @@ def test_every_sample_has_a_lidar_keyframe_whose_time_is_the_samples(nusc):
 
 
 def test_pcd_bin_files_and_their_truth(nusc, sim_dataset):
-    instances = {r["token"] for r in nusc.instance} | set(json.loads((sim_dataset / layout.instances_path()).read_text()))
+    instances = set(json.loads((sim_dataset / layout.instances_path()).read_text()))
     for row in _lidar_rows(nusc)[::7]:
         points = np.fromfile(sim_dataset / row["filename"], dtype="<f4").reshape(-1, 5)
         with np.load(sim_dataset / layout.lidar_truth_path("LIDAR_TOP", row["filename"])) as z:

@@ -113,6 +113,18 @@ def test_combined_is_the_and_of_its_parts_and_every_filter_runs_through_the_regi
     assert apply_filter(cfg.filter, src, "off").all() and apply_filter(cfg.filter, src, "none").all()
 
 
+def test_combined_lets_strong_returns_past_the_boxes_test():
+    from star_vlm.config import CombinedParams
+    from star_vlm.data.pcd import COL
+    from star_vlm.filters.combined import combined_keep
+
+    pts = [{"keyframe": 0, "xyz": (40.0, 0.0, 0.5)}, {"keyframe": 0, "xyz": (40.0, 0.0, 0.5)}]  # both behind the car
+    src = inputs(batch(1, [CAR]), pts)
+    src.points[:, COL["rcs"]] = [9.5, 10.0]  # 10 dBsm: a wall seen over the car
+    assert combined_keep(src, CombinedParams(use_lidar="never")).tolist() == [False, True]
+    assert combined_keep(src, CombinedParams(use_lidar="never", strong_return_rcs_dbsm=None)).tolist() == [False, False]
+
+
 def test_lidar_filter_without_a_lidar_source_says_so():
     from star_vlm.errors import StarVLMError
 

@@ -18,8 +18,9 @@ CONFIG = load_sim_config(DEFAULT_CONFIG)
 
 
 def test_lidar_ranges_agree_with_the_camera_depth_map_on_shared_surfaces():
-    cars = ls.boxes([dict(id="car0", center=(9.0, -1.0, 0.65), size=(1.8, 4.5, 1.3), yaw=0.2), dict(id="car1", center=(14.0, 3.0, 0.95),
-                     size=(1.9, 4.8, 1.9), yaw=-0.4), dict(id="truck", center=(18.0, -4.0, 1.8), size=(2.5, 3.0, 3.6))])
+    cars = ls.boxes([dict(id="car0", center=(9.0, -1.0, 0.65), size=(1.8, 4.5, 1.3), yaw=0.2),
+                     dict(id="car1", center=(14.0, 3.0, 0.95), size=(1.9, 4.8, 1.9), yaw=-0.4),
+                     dict(id="truck", center=(18.0, -4.0, 1.8), size=(2.5, 3.0, 3.6))])
     snap = ls.snapshot(vehicles=cars, scenery=ls.room())
     index = {b: i + 1 for i, b in enumerate(snap.all_boxes.ids)}
     camera = CONFIG.rig.camera

@@ -102,7 +102,8 @@ def test_a_moving_car_is_seen_where_it_was_at_each_firing():
     ego_xyz = sweep.points[:, :3].astype(float) @ rot.T + origin
     firing = np.arange(len(sweep)) // 32
     before_s = (sweep.firings - 1 - firing) / sweep.firings / lidar.rate_hz
-    rear = (sweep.kind == KIND_VEHICLE) & (np.abs(ego_xyz[:, 1]) < 0.8) & (ego_xyz[:, 2] > 0.1) & (ego_xyz[:, 2] < 1.45)  # rear face
+    rear = (sweep.kind == KIND_VEHICLE) & (np.abs(ego_xyz[:, 1]) < 0.8)  # the rear face: not the sides,
+    rear &= (ego_xyz[:, 2] > 0.1) & (ego_xyz[:, 2] < 1.45)  # nor the roof
     assert rear.sum() > 30 and sweep.body[rear].tolist() == [0] * rear.sum()
     np.testing.assert_allclose(ego_xyz[rear, 0], 7.75 - v * before_s[rear], atol=1e-4)
 

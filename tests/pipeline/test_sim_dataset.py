@@ -48,7 +48,7 @@ def test_sim_radar_labels_match_the_pcd(sim_dataset, sim_bench):
         assert inv == 0 and amb == 3 and dyn != 7  # devkit default filters
         assert r["distance_m"] == pytest.approx(np.hypot(x, y), abs=1e-3)
         if r["task"] == "radial_velocity":
-            assert r["label"] == pytest.approx((x * vx + y * vy) / np.hypot(x, y), abs=0.005 + 1e-9)
+            assert r["label_value"] == pytest.approx((x * vx + y * vy) / np.hypot(x, y), abs=0.005 + 1e-9)
         else:
             assert r["label"] == ("moving" if int(dyn) in (0, 2, 6) else "static") and int(dyn) != 4
 
