@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import warnings
 
@@ -21,8 +22,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--overwrite", action="store_true", help="replace the QA files of a non-empty --out")
     parser.add_argument("--limit", type=int, default=None, help="use at most this many samples (quick runs)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
-    parser.add_argument("--workers", type=int, default=1,
-                        help="local worker processes, the work sharded by scene (default: %(default)s)")
+    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1,
+                        help="local worker processes, the work sharded by scene; the output does not depend on it "
+                             "(default: the CPU count, %(default)s)")
     parser.add_argument("--ray", metavar="ADDRESS", default=None,
                         help="run the scene shards on a Ray cluster instead ('auto': the running cluster, 'local': "
                              "start one here with --workers CPUs; needs the 'ray' extra)")

@@ -130,7 +130,7 @@ def run_shards(tasks: list[ShardTask], nusc: NuScenes, workers: int = 1,
     _DATASETS[(tasks[0].dataroot, tasks[0].version)] = Dataset.of(nusc)
     if ray_address is not None:
         return _ray_results(tasks, ray_address, workers)
-    if workers == 1:
+    if min(workers, len(tasks)) == 1:
         return map(_worker_shard, tasks)
     return _pool_results(tasks, workers)
 
