@@ -18,6 +18,10 @@ class ExportConfig(StrictModel):
     # 'keyframes_and_previous': only keyframes and the `frames_before_keyframe` frames before each.
     camera_frames: Literal["all", "keyframes_and_previous"] = "all"
     frames_before_keyframe: int = pydantic.Field(2, ge=0)
+    # Lidar sweeps, the same choice: 'all' (20 Hz, as nuScenes) or only each keyframe sweep and the
+    # `lidar_sweeps_before_keyframe` sweeps before it (those are then the only ones simulated).
+    lidar_sweeps: Literal["all", "keyframes_and_previous"] = "all"
+    lidar_sweeps_before_keyframe: int = pydantic.Field(0, ge=0)
     jpeg_quality: int = pydantic.Field(90, ge=1, le=100)
     # Vehicles whose box centre lies within this horizontal distance of the ego get a sample_annotation.
     annotation_range_m: float = pydantic.Field(150.0, gt=0)

@@ -89,6 +89,10 @@ def plan_scene(camera_all_us: np.ndarray, radar_us: np.ndarray, export: ExportCo
         if len(lidar_us) == 0:
             raise PlanError("a scene needs at least one lidar sweep; make scene_seconds longer")
         key_lidar = _grid_keys(lidar_us, export, "lidar")
+        if export.lidar_sweeps == "keyframes_and_previous":
+            k = export.lidar_sweeps_before_keyframe
+            kept = np.unique(np.clip((key_lidar[:, None] - np.arange(k + 1)[None, :]).ravel(), 0, None))
+            lidar_us, key_lidar = lidar_us[kept], np.searchsorted(kept, key_lidar)
         key_all = nearest_indices(camera_all_us, lidar_us[key_lidar] - int(camera_lead_us))
         if len(np.unique(key_all)) != len(key_all):
             raise PlanError("two lidar keyframes share their nearest camera frame; lower export.keyframe_rate_hz")

@@ -53,3 +53,17 @@ def test_impossible_keyframe_rate_is_an_error():
         plan_scene(_times(12, 0.0, 2.0), _times(13, 0.031, 2.0), ExportConfig(keyframe_rate_hz=20.0))
     with pytest.raises(PlanError, match="radar sweep"):
         plan_scene(_times(12, 0.0, 2.0), _times(1, 0.031, 2.0), ExportConfig(keyframe_rate_hz=4.0))
+
+
+def test_lidar_keyframes_and_previous_keeps_the_same_samples_and_k_sweeps_before_each():
+    cam, radar, lidar = _times(12, 0.0, 3.0), _times(13, 0.031, 3.0), _times(20, 0.05, 3.0)
+    full = plan_scene(cam, radar, ExportConfig(), lidar, 37_500)
+    lean = plan_scene(cam, radar, ExportConfig(lidar_sweeps="keyframes_and_previous", lidar_sweeps_before_keyframe=1),
+                      lidar, 37_500)
+    np.testing.assert_array_equal(lean.sample_timestamps_us, full.sample_timestamps_us)  # 2 Hz on the 20 Hz sweeps
+    np.testing.assert_array_equal(lean.sample_camera, full.sample_camera)
+    keys = np.flatnonzero(full.lidar_is_key)
+    expected = np.unique(np.clip(np.concatenate([keys, keys - 1]), 0, None))
+    np.testing.assert_array_equal(lean.lidar_timestamps_us, lidar[expected])
+    np.testing.assert_array_equal(lean.lidar_timestamps_us[lean.sample_lidar], lidar[keys])
+    assert lean.lidar_is_key.sum() == len(keys) and np.all(lean.lidar_sample[lean.sample_lidar] == np.arange(len(keys)))

@@ -26,7 +26,8 @@ def test_yaw_error_moves_far_points_by_fx_delta(sim_dataset):
         uv0, depth0, in0 = project_sweep(a.sweeps[0], a.camera)
         uv1, _, in1 = project_sweep(b.sweeps[0], b.camera)
         rng = np.hypot(a.sweeps[0].points[:, 0], a.sweeps[0].points[:, 1])
-        far = in0 & in1 & (rng > 50.0)
+        azimuth = np.degrees(np.arctan2(a.sweeps[0].points[:, 1], a.sweeps[0].points[:, 0]))
+        far = in0 & in1 & (rng > 50.0) & (np.abs(azimuth) < 5.0)  # near boresight, where the closed form holds
         shifts.append(uv1[far, 0] - uv0[far, 0])
         expected.append(np.full(far.sum(), a.camera.intrinsic[0, 0] * np.radians(delta_deg)))
     shift, fx_delta = np.concatenate(shifts), np.concatenate(expected)

@@ -35,7 +35,11 @@ def test_extrinsic_yaw_sweep_reuses_scenes_and_moves_pixels_by_fx_delta(tmp_path
     for name in ("filter.paper.f1", "filter.paper.precision", "filter.paper.recall"):
         assert 0.0 < m0[name] <= 1.0 and 0.0 < m2[name] <= 1.0
     growth = m2["projection_true_calibration.error_px_median"] - m0["projection_true_calibration.error_px_median"]
-    assert growth == pytest.approx(1266.417 * math.radians(2.0), rel=0.25)  # ~44 px
+    # A yaw delta about the radar moves a point at range r by r delta; the camera sees it at depth ~ r + 1.7 m (it sits
+    # 1.7 m behind the radar), so each shift is fx delta r / (r + 1.7) <= fx delta (~44 px), >= 0.65 fx delta from
+    # r = 3.2 m on: the median lies between (near clutter returns pull it below fx delta).
+    fx_delta = 1266.417 * math.radians(2.0)
+    assert 0.65 * fx_delta < growth <= 1.05 * fx_delta
     assert (out / "stress.md").is_file() and (out / "extrinsic_yaw_error_deg.png").is_file()
     assert "| 2.000 |" in (out / "stress.md").read_text()
 
