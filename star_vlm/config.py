@@ -77,6 +77,33 @@ class DopplerParams(StrictModel):
     box_margin_m: float = pydantic.Field(1.0, ge=0.0)  # footprint inflation when testing "lies on a box"
 
 
+class LidarSurfaceParams(StrictModel):
+    """Filter `lidar_surface` (docs/FILTERS.md): a lidar surface at the point's ground-plane position, seen by the
+    camera; a static-looking point persistent over earlier radar sweeps; strict Doppler; `boxes`; optionally the
+    radar's line of sight."""
+
+    bev_radius_m: float = pydantic.Field(0.4, gt=0.0)  # ground-plane search radius at 0 m radar range ...
+    bev_radius_per_m: float = pydantic.Field(0.02, ge=0.0)  # ... growing by this per metre of range ...
+    bev_radius_max_m: float = pydantic.Field(1.5, gt=0.0)  # ... up to this
+    min_surface_points: int = pydantic.Field(1, ge=1)  # fewer non-ground lidar points in the radius: free space
+    visible_fraction: float = pydantic.Field(0.0, ge=0.0, le=1.0)  # share of them the camera must see (0: not tested)
+    cell_px: float = pydantic.Field(4.0, gt=0.0)  # z-buffer cell, original image pixels
+    window_cells: tuple[int, int] = (3, 9)  # (u, v) cells the z-buffer minimum spreads over (rings are ~30 px apart)
+    depth_margin_m: float = pydantic.Field(0.5, ge=0.0)  # a lidar point this much deeper than the z-buffer is hidden
+    depth_margin_rel: float = pydantic.Field(0.02, ge=0.0)  # ... plus this share of its depth
+    history_sweeps: int = pydantic.Field(8, ge=1, le=30)  # earlier radar sweeps searched for the same static point
+    persistence_radius_m: float = pydantic.Field(0.5, gt=0.0)  # global x-y search radius at 0 m range ...
+    persistence_radius_per_m: float = pydantic.Field(0.01, ge=0.0)  # ... growing by this per metre of range
+    min_persistent_sweeps: int = pydantic.Field(3, ge=0)  # earlier sweeps with a static detection there (0: no test)
+    line_of_sight: bool = False  # drop a point with a low lidar surface on the radar's ray before it
+    shadow_tube_m: float = pydantic.Field(0.3, gt=0.0)  # half-width of the radar ray tested for nearer surfaces
+    shadow_margin_m: float = pydantic.Field(2.0, ge=0.0)  # the ray is tested up to range - this
+    shadow_reach_m: float = pydantic.Field(80.0, gt=0.0)  # and no farther than this from the radar
+    shadow_height_m: float = pydantic.Field(2.0, gt=0.0)  # lidar points lower than this (ego z) block the radar
+    doppler: DopplerParams = DopplerParams()
+    boxes: BoxesParams = BoxesParams()
+
+
 class CombinedParams(StrictModel):
     """Filter `combined`: boxes (except strong returns), doppler and, where the sample has LIDAR_TOP, lidar_depth;
     a point is kept only if every test keeps it."""
@@ -88,7 +115,8 @@ class CombinedParams(StrictModel):
     use_lidar: Literal["auto", "always", "never"] = "auto"  # auto: only where the batch's samples have LIDAR_TOP
 
 
-FILTER_NAMES = ("paper", "any", "none", "off", "lidar_neighbours", "lidar_depth", "boxes", "doppler", "combined")
+FILTER_NAMES = ("paper", "any", "none", "off", "lidar_neighbours", "lidar_depth", "boxes", "doppler", "combined",
+                "lidar_surface")
 
 
 class FilterSection(StrictModel):
@@ -102,6 +130,7 @@ class FilterSection(StrictModel):
     boxes: BoxesParams = BoxesParams()
     doppler: DopplerParams = DopplerParams()
     combined: CombinedParams = CombinedParams()
+    lidar_surface: LidarSurfaceParams = LidarSurfaceParams()
 
 
 class AnnoSection(StrictModel):

@@ -1,10 +1,11 @@
 """`run_pipeline`: the STAR-Bench pipeline over a dataroot, once, as one `PipelineRun` that the bench writer, the
 audits and the main job all consume.
 
-The dataset is processed scene by scene: one `load_batch` and one pass of `radar_queries_batch`,
-`anno_queries_batch` and `ego_labels_batch` per scene, and the scene parts are concatenated. A scene's numbers
-therefore never depend on which other scenes were loaded with it, so a run sharded by scene over any number of
-workers gives the same bytes as one process.
+The dataset is processed in batches of whole consecutive scenes (`batch_groups`: scenes joined until a batch holds
+`BATCH_KEYFRAMES` keyframes): one `load_batch` and one pass of `radar_queries_batch`, `anno_queries_batch` and
+`ego_labels_batch` per batch, and the parts are concatenated. Every step works row by row (a keyframe's numbers
+never depend on the other keyframes of its batch; tests/pipeline checks batches of any size against the batch of
+one), so a run sharded by scene over any number of workers gives the same bytes as one process.
 """
 from __future__ import annotations
 
@@ -69,26 +70,45 @@ class PipelineRun:
         return provenance(self.dataroot, self.version, self.cfg)
 
 
+BATCH_KEYFRAMES = 64  # per-batch set-up is amortised, the arrays still fit in cache (bench_pipeline.py)
+
+
 def scene_groups(pairs: list[tuple[dict, dict]]) -> list[list[tuple[dict, dict]]]:
     """Consecutive (scene, sample) pairs of the same scene, in order (the shards of a sharded run)."""
     return [list(g) for _, g in groupby(pairs, key=lambda p: p[0]["token"])]
 
 
+def batch_groups(pairs: list[tuple[dict, dict]], size: int = BATCH_KEYFRAMES) -> list[list[tuple[dict, dict]]]:
+    """Whole consecutive scenes joined until a group holds at least `size` pairs (the last one may hold fewer)."""
+    if size < 1:
+        raise ValueError(f"batch size must be >= 1, got {size}")
+    groups: list[list[tuple[dict, dict]]] = []
+    current: list[tuple[dict, dict]] = []
+    for scene in scene_groups(pairs):
+        current.extend(scene)
+        if len(current) >= size:
+            groups.append(current)
+            current = []
+    return groups + [current] if current else groups
+
+
 def run_pipeline(dataroot: str | Path, version: str, cfg: BenchConfig = BenchConfig(), *,
                  nusc: NuScenes | None = None, pairs: list[tuple[dict, dict]] | None = None,
-                 index: AnnotationIndex | None = None, files: Files | None = None) -> PipelineRun:
-    """The pipeline over `pairs` (default: every sample of DATAROOT/VERSION in order), one batch per scene.
+                 index: AnnotationIndex | None = None, files: Files | None = None,
+                 batch_keyframes: int = BATCH_KEYFRAMES) -> PipelineRun:
+    """The pipeline over `pairs` (default: every sample of DATAROOT/VERSION in order), in `batch_groups`.
 
     nusc, index and files (the folder listings): per-dataroot state a caller running many shards opens once."""
     nusc = open_nuscenes(dataroot, version) if nusc is None else nusc
     pairs = ordered_samples(nusc) if pairs is None else pairs
     index = annotation_index(nusc) if index is None else index
     files = Files(nusc.dataroot) if files is None else files
-    parts = [_scene_run(nusc, group, cfg, index, files, str(dataroot), version) for group in scene_groups(pairs)]
+    parts = [_batch_run(nusc, group, cfg, index, files, str(dataroot), version)
+             for group in batch_groups(pairs, batch_keyframes)]
     return concat_runs(parts, str(dataroot), version, cfg)
 
 
-def _scene_run(nusc: NuScenes, pairs: list, cfg: BenchConfig, index: AnnotationIndex, files: Files, dataroot: str,
+def _batch_run(nusc: NuScenes, pairs: list, cfg: BenchConfig, index: AnnotationIndex, files: Files, dataroot: str,
                version: str) -> PipelineRun:
     batch, skipped = load_batch(nusc, pairs, cfg, index, files)
     scene_of = {s["token"]: sc for sc, s in pairs}
@@ -97,17 +117,18 @@ def _scene_run(nusc: NuScenes, pairs: list, cfg: BenchConfig, index: AnnotationI
               for t in batch.camera_tokens]
     frames = _camera_frames(nusc, sorted({t for chain in chains for t in chain}))
     sweep_bounds = np.searchsorted(batch.sweep_keyframe, np.arange(len(batch) + 1))
+    ann_rows = list(map(index.row.__getitem__, batch.ann_tokens))
     root = nusc.dataroot
     metas = []
     for b, (sample_token, cam_token) in enumerate(zip(batch.sample_tokens, batch.camera_tokens)):
         scene = scene_of[sample_token]
         sweeps = batch.sweep_tokens[sweep_bounds[b]:sweep_bounds[b + 1]]
-        anns = batch.ann_tokens[anno.offsets[b]:anno.offsets[b + 1]]
         metas.append(KeyframeMeta(
             scene_token=scene["token"], scene_name=scene["name"], sample_token=sample_token, camera=frames[cam_token],
             frames=tuple(frames[t] for t in chains[b]), sweep_tokens=sweeps,
             sweep_paths=tuple(os.path.join(root, nusc.get("sample_data", t)["filename"]) for t in sweeps),
-            instance_tokens=tuple(nusc.get("sample_annotation", t)["instance_token"] for t in anns)))
+            instance_tokens=tuple(map(index.instance_tokens.__getitem__,
+                                      ann_rows[anno.offsets[b]:anno.offsets[b + 1]]))))
     return PipelineRun(dataroot, version, cfg, batch, radar, anno, ego_labels_batch(batch), tuple(metas),
                        tuple(skipped))
 

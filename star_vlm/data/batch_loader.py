@@ -37,7 +37,9 @@ class AnnotationIndex:
 
     row: dict[str, int]
     tokens: list[str]
+    instance_tokens: list[str]
     categories: list[str]
+    sample_rows: dict[str, np.ndarray]  # sample token -> int64 rows of its annotations, sorted by token
     center_global_m: np.ndarray  # (T, 3)
     size_wlh_m: np.ndarray  # (T, 3)
     rotation_global: np.ndarray  # (T, 3, 3)
@@ -46,11 +48,12 @@ class AnnotationIndex:
 
     masks: dict = field(default_factory=dict, compare=False, repr=False)  # prefixes -> category_mask (cache)
 
-    def category_mask(self, prefixes: tuple[str, ...]) -> list[bool]:
-        """(T,) whether each row's category starts with one of the prefixes (cfg.anno.category_prefixes); computed
-        once per prefixes (a scene's batch must not cost a pass over the whole annotation table)."""
+    def category_mask(self, prefixes: tuple[str, ...]) -> np.ndarray:
+        """(T,) bool: whether each row's category starts with one of the prefixes (cfg.anno.category_prefixes);
+        computed once per prefixes (a scene's batch must not cost a pass over the whole annotation table)."""
         if prefixes not in self.masks:
-            self.masks[prefixes] = [c.startswith(prefixes) for c in self.categories]
+            self.masks[prefixes] = np.fromiter((c.startswith(prefixes) for c in self.categories), dtype=bool,
+                                               count=len(self.categories))
         return self.masks[prefixes]
 
 
@@ -85,8 +88,13 @@ def annotation_index(nusc: NuScenes) -> AnnotationIndex:
     except KeyError as exc:
         raise StarVLMError(f"{nusc.dataroot}/{nusc.version}/attribute.json: no record with token {exc} (referred "
                            f"to by a sample_annotation)") from None
+    by_sample: dict[str, list[int]] = {s["token"]: [] for s in nusc.sample}
+    for i in sorted(here.tolist(), key=tokens.__getitem__):  # one sort by token, not one per sample and batch
+        by_sample[rows[i]["sample_token"]].append(i)
     return AnnotationIndex(
-        row=row, tokens=tokens, categories=[r["category_name"] for r in rows], center_global_m=center,
+        row=row, tokens=tokens, instance_tokens=[r["instance_token"] for r in rows],
+        categories=[r["category_name"] for r in rows],
+        sample_rows={t: np.array(r, dtype=np.int64) for t, r in by_sample.items()}, center_global_m=center,
         size_wlh_m=_floats(rows, "size", 3), rotation_global=rotation_matrices(_floats(rows, "rotation", 4)),
         velocity_global_mps=velocity, attribute_motion=np.array([code_of[k] for k in keys], dtype=np.int8),
     )
@@ -245,8 +253,7 @@ def load_batch(nusc: NuScenes, pairs: list[tuple[dict, dict]], cfg: BenchConfig,
                                                                       cfg.ego.source, can_files)
             if not _intrinsic_ok(nusc, cam, intrinsic_ok):
                 raise _Reject
-            rows = sorted((r for r in map(index.row.__getitem__, sample["anns"]) if wanted[r]),
-                          key=index.tokens.__getitem__)
+            rows = index.sample_rows[sample["token"]]  # the devkit's sample["anns"], sorted by token
         except (_Reject, KeyError):
             rejected.append((scene, sample))
             continue
@@ -256,7 +263,7 @@ def load_batch(nusc: NuScenes, pairs: list[tuple[dict, dict]], cfg: BenchConfig,
         for i, (sd, blob, layout) in enumerate(chain):
             sweeps.append((b, i, sd["token"], calib(sd["calibrated_sensor_token"]), pose(sd["ego_pose_token"])))
             blobs.append((blob, layout))
-        anns.append(rows)
+        anns.append(rows[wanted[rows]])
     for scene, sample in rejected:
         _reference_reject(nusc, scene, sample, cfg, skipped)
     decoded, bad = _decode(blobs, cfg.radar.filter)
@@ -361,8 +368,7 @@ def _assemble(nusc, kf, sweeps, decoded, anns, index, pose_list, calib_list) -> 
     global_from_radar = pose_m[sweep_pose] @ calib_m[sweep_calib]
     sweep_kf = np.array(sweep_kf, dtype=np.int64)
     points, pcd_row, point_sweep = decoded
-    flat = [r for rs in anns for r in rs]
-    rows = np.array(flat, dtype=np.int64)
+    rows = np.concatenate(anns)
     return KeyframeBatch(
         sample_tokens=tuple(s["token"] for s in samples),
         camera_tokens=tuple(c["token"] for c in cams),
@@ -378,7 +384,7 @@ def _assemble(nusc, kf, sweeps, decoded, anns, index, pose_list, calib_list) -> 
         sweep_index=np.array(sweep_index, dtype=np.int64),
         camera_from_radar=(camera_from_global[sweep_kf] @ global_from_radar).reshape(-1, 4, 4),
         points=points, pcd_row=pcd_row.astype(np.int64), point_sweep=point_sweep.astype(np.int64),
-        ann_tokens=tuple(map(index.tokens.__getitem__, flat)),
+        ann_tokens=tuple(map(index.tokens.__getitem__, rows.tolist())),
         ann_keyframe=np.repeat(np.arange(len(anns)), [len(rs) for rs in anns]).astype(np.int64),
         ann_center_global_m=index.center_global_m[rows], ann_size_wlh_m=index.size_wlh_m[rows],
         ann_rotation_global=index.rotation_global[rows], ann_velocity_global_mps=index.velocity_global_mps[rows],

@@ -20,6 +20,7 @@ from nuscenes.nuscenes import NuScenes
 from scipy.spatial import cKDTree
 
 from star_vlm.data.batch import KeyframeBatch
+from star_vlm.data.radar_history import RadarHistory, earlier_sweeps
 from star_vlm.data.tables import get_record, transform_matrices
 from star_vlm.errors import StarVLMError
 
@@ -98,7 +99,8 @@ def _in_frustum(cam_m: np.ndarray, intrinsic: np.ndarray, width_px: float, heigh
 
 
 class LidarSource:
-    """LIDAR_TOP sweeps of a devkit `NuScenes` handle, projected per batch (`project`)."""
+    """LIDAR_TOP sweeps of a devkit `NuScenes` handle, projected per batch (`project`); also the batch's earlier
+    radar sweeps (`earlier_radar`), the other sweep evidence the filters read through the same tables."""
 
     def __init__(self, nusc: NuScenes, channel: str = LIDAR_CHANNEL):
         self.nusc, self.channel = nusc, channel
@@ -109,6 +111,10 @@ class LidarSource:
         while len(chain) < sweeps and chain[-1]["prev"]:
             chain.append(get_record(self.nusc, "sample_data", chain[-1]["prev"], f"sample {sample['token']}"))
         return chain
+
+    def earlier_radar(self, batch: KeyframeBatch, sweeps: int) -> RadarHistory:
+        """Up to `sweeps` radar sweeps before each keyframe's radar sweep, global frame."""
+        return earlier_sweeps(self.nusc, batch, sweeps)
 
     def project(self, batch: KeyframeBatch, sweeps: int = 1, move_with_boxes: bool = False) -> LidarBatch:
         """Every keyframe's lidar sweeps (keyframe sweep + sweeps - 1 earlier) in its keyframe camera."""

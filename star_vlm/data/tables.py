@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import contextlib
+import gc
 import io
 import json
 from pathlib import Path
@@ -33,12 +34,18 @@ def open_nuscenes(dataroot: str | Path, version: str) -> NuScenes:
             raise StarVLMError(f"{path}: nuScenes table '{table}' is missing")
     try:
         with contextlib.redirect_stdout(io.StringIO()):
-            return NuScenes(version=version, dataroot=str(root), verbose=False)
+            nusc = NuScenes(version=version, dataroot=str(root), verbose=False)
     except (json.JSONDecodeError, UnicodeDecodeError, KeyError, AssertionError, TypeError) as exc:
         bad = _malformed_table(table_root)
         if bad:
             raise StarVLMError(bad) from None
         raise StarVLMError(f"{table_root}: tables are inconsistent (devkit: {type(exc).__name__}: {exc})") from None
+    # The tables are millions of long-lived dicts and lists that never become garbage while `nusc` lives; left in
+    # the collected generations, every full collection walks them all (at paper scale that doubled the pipeline's
+    # time per keyframe, measured in benchmarks/bench_pipeline.py). Frozen, the collector skips them, and forked
+    # shard workers do not touch (and so copy) their pages.
+    gc.freeze()
+    return nusc
 
 
 def _malformed_table(table_root: Path) -> str | None:

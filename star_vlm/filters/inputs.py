@@ -14,6 +14,7 @@ import numpy as np
 
 from star_vlm.data.batch import KeyframeBatch
 from star_vlm.data.lidar import LidarBatch, LidarSource
+from star_vlm.data.radar_history import RadarHistory
 from star_vlm.data.pcd import COL
 from star_vlm.errors import StarVLMError
 
@@ -84,6 +85,16 @@ class FilterInputs:
         first = np.repeat(np.cumsum(count) - count, count)
         box = box_start[self.keyframe][point] + np.arange(len(point)) - first
         return point, box
+
+    def earlier_radar(self, sweeps: int) -> RadarHistory:
+        """Up to `sweeps` earlier radar sweeps per keyframe, global frame (cached per count)."""
+        if self.lidar_source is None:
+            raise StarVLMError("this radar filter needs the earlier radar sweeps, but the pipeline was given no "
+                               "sweep source (pass lidar=LidarSource(nusc) to radar_queries_batch)")
+        key = ("radar", sweeps)
+        if key not in self._lidar_cache:
+            self._lidar_cache[key] = self.lidar_source.earlier_radar(self.batch, sweeps)
+        return self._lidar_cache[key]
 
     def lidar(self, sweeps: int, move_with_boxes: bool) -> LidarBatch:
         """The batch's LIDAR_TOP sweeps in each keyframe camera (cached per setting)."""

@@ -15,6 +15,7 @@ from star_vlm.filters.combined import combined_keep
 from star_vlm.filters.doppler import doppler_keep
 from star_vlm.filters.inputs import FilterInputs
 from star_vlm.filters.lidar_rules import lidar_depth_keep, lidar_neighbours_keep
+from star_vlm.filters.lidar_surface import lidar_surface_keep
 from star_vlm.filters.neighbours import occlusion_keep_mask_batch
 
 ALIASES = {"off": "none"}
@@ -53,6 +54,8 @@ FILTERS: dict[str, Filter] = {f.name: f for f in (
     Filter("boxes", boxes_keep, False, "camera ray enters a nearer (or enclosing) annotated box"),
     Filter("doppler", doppler_keep, False, "compensated radial velocity matches neither static nor its box"),
     Filter("combined", combined_keep, False, "boxes AND doppler AND lidar_depth where lidar exists"),
+    Filter("lidar_surface", lidar_surface_keep, True, "lidar surface at the point, camera-visible, radar line of "
+           "sight, strict doppler, boxes"),
 )}
 
 

@@ -29,11 +29,12 @@ def test_yaw_error_moves_far_points_by_fx_delta(sim_dataset):
         azimuth = np.degrees(np.arctan2(a.sweeps[0].points[:, 1], a.sweeps[0].points[:, 0]))
         far = in0 & in1 & (rng > 50.0) & (np.abs(azimuth) < 5.0)  # near boresight, where the closed form holds
         shifts.append(uv1[far, 0] - uv0[far, 0])
-        expected.append(np.full(far.sum(), a.camera.intrinsic[0, 0] * np.radians(delta_deg)))
+        # a yaw delta about the radar moves a point by r delta sideways, seen at its camera depth
+        expected.append(a.camera.intrinsic[0, 0] * np.radians(delta_deg) * rng[far] / depth0[far])
     shift, fx_delta = np.concatenate(shifts), np.concatenate(expected)
     assert len(shift) >= 5
-    # A counter-clockwise (leftward) yaw moves points left in the image (u decreases) by ~ fx * delta (the range
-    # from the radar over the depth from the camera, 1.7 m behind it, is > 0.96 beyond 50 m).
+    # A counter-clockwise (leftward) yaw moves points left in the image (u decreases) by ~ fx * delta * r / depth
+    # (the camera sits 1.7 m behind the radar, plus the ego's travel between the sweep and the camera frame).
     assert np.all(shift < 0)
     assert np.abs(shift) == pytest.approx(fx_delta, rel=0.05)
 

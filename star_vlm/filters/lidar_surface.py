@@ -1,0 +1,136 @@
+"""Filter `lidar_surface`: keep a radar point only where the lidar shows a camera-visible surface the radar can see.
+
+A 2-D radar reports no height, so each radar point is lifted to the surfaces LIDAR_TOP sees at its bird's-eye
+position (non-ground lidar points within `bev_radius_m` in the ground plane, at any height). A point is kept only if
+- (surface) at least `min_surface_points` such lidar points exist: a point in free space is clutter or a ghost;
+- (camera) at least `visible_fraction` of them are camera-visible: each lidar point is tested against a sparse
+  z-buffer of all the keyframe's projected non-ground lidar points (min depth per `cell_px` cell, spread over
+  `window_cells` cells to bridge the gaps between lidar rings), visible if not deeper than it by the margin;
+- (line of sight) no non-ground lidar point lower than `shadow_height_m` lies within `shadow_tube_m` of the radar's
+  ray before the point, `shadow_margin_m` short of its range: the radar cannot see behind a surface, so such a
+  point is a false alarm or a return from under a body;
+- (doppler) on an annotated box of known velocity (footprint + `doppler.box_margin_m`) its compensated radial
+  velocity matches that box, elsewhere it is static (within `doppler.velocity_tolerance_mps`);
+- (boxes) the `boxes` rule keeps it (not behind a box it is not on).
+Batched over keyframes: one k-d tree of the lidar points in the ground plane (keyframes side by side), a scatter-min
+z-buffer and one minimum filter for all keyframes. A keyframe without lidar keeps no point (nothing confirms it).
+"""
+from __future__ import annotations
+
+import numpy as np
+from scipy.ndimage import minimum_filter
+from scipy.spatial import cKDTree
+
+from star_vlm.config import LidarSurfaceParams
+from star_vlm.data.lidar import LidarBatch
+from star_vlm.filters.boxes import boxes_keep
+from star_vlm.filters.doppler import on_box_pairs
+from star_vlm.filters.inputs import FilterInputs
+from star_vlm.filters.lidar_rules import GROUND_HEIGHT_M
+
+KEYFRAME_SHIFT_M = 1.0e5  # keyframes side by side in the ground plane, farther apart than any search reach
+
+
+def lidar_camera_xyz_m(lidar: LidarBatch, intrinsic: np.ndarray) -> np.ndarray:
+    """(L, 3) camera-frame position of each projected lidar point, from its pixel and depth (the exact inverse)."""
+    k_inv = np.linalg.inv(intrinsic)[lidar.keyframe]
+    uv1 = np.column_stack([lidar.uv_px, np.ones(len(lidar))])
+    return np.einsum("lij,lj->li", k_inv, uv1) * lidar.depth_m[:, None]
+
+
+def ground_plane_xy(xyz_camera_m: np.ndarray, keyframe: np.ndarray, camera_from_global: np.ndarray) -> np.ndarray:
+    """(N, 2) coordinates in the ground plane (orthogonal to global up, seen in each keyframe camera), keyframes
+    shifted side by side."""
+    up = camera_from_global[:, :3, 2]  # global z in each camera frame
+    forward = np.array([0.0, 0.0, 1.0]) - up[:, 2:3] * up
+    forward /= np.linalg.norm(forward, axis=1, keepdims=True)
+    side = np.cross(up, forward)
+    p = xyz_camera_m
+    return np.column_stack([np.sum(p * forward[keyframe], axis=1) + keyframe * KEYFRAME_SHIFT_M,
+                            np.sum(p * side[keyframe], axis=1)])
+
+
+def camera_visible(lidar: LidarBatch, occluder: np.ndarray, image_size_px: np.ndarray, p: LidarSurfaceParams,
+                   keyframes: int) -> np.ndarray:
+    """(L,) bool: lidar point not deeper than the z-buffer of the `occluder` points around its pixel by
+    depth_margin_m + depth_margin_rel * depth."""
+    width, height = image_size_px.max(axis=0, initial=1.0)
+    nu, nv = int(np.ceil(width / p.cell_px)), int(np.ceil(height / p.cell_px))
+    cu = np.clip((lidar.uv_px[:, 0] // p.cell_px).astype(np.int64), 0, nu - 1)
+    cv = np.clip((lidar.uv_px[:, 1] // p.cell_px).astype(np.int64), 0, nv - 1)
+    cell = (lidar.keyframe * nv + cv) * nu + cu
+    nearest = np.full(keyframes * nv * nu, np.inf)
+    np.minimum.at(nearest, cell[occluder], lidar.depth_m[occluder])
+    nearest = minimum_filter(nearest.reshape(keyframes, nv, nu), size=(1, p.window_cells[1], p.window_cells[0]),
+                             mode="constant", cval=np.inf).ravel()
+    return lidar.depth_m <= nearest[cell] + p.depth_margin_m + p.depth_margin_rel * lidar.depth_m
+
+
+def _ball_pairs(tree: cKDTree, query: np.ndarray, radius: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
+    hits = tree.query_ball_point(query, r=radius)
+    lengths = np.fromiter(map(len, hits), dtype=np.int64, count=len(query))
+    flat = np.fromiter((i for h in hits for i in h), dtype=np.int64, count=int(lengths.sum()))
+    return np.repeat(np.arange(len(query)), lengths), flat
+
+
+def shadowed(inputs: FilterInputs, tree: cKDTree, low_xy: np.ndarray, p: LidarSurfaceParams) -> np.ndarray:
+    """(N,) bool: a low lidar point lies within shadow_tube_m of the radar ray, nearer than range - margin."""
+    n = len(inputs)
+    radar_xy = ground_plane_xy(inputs.batch.camera_from_radar[inputs.point_sweep][:, :3, 3], inputs.keyframe,
+                               inputs.batch.camera_from_global)
+    point_xy = ground_plane_xy(inputs.camera_xyz_m, inputs.keyframe, inputs.batch.camera_from_global)
+    length = np.linalg.norm(point_xy - radar_xy, axis=1)
+    reach = np.clip(length - p.shadow_margin_m, 0.0, p.shadow_reach_m)
+    steps = np.floor(reach / p.shadow_tube_m).astype(np.int64)  # samples every tube width: the tube is covered
+    owner = np.repeat(np.arange(n), steps)
+    along = (np.arange(int(steps.sum())) - np.repeat(np.cumsum(steps) - steps, steps) + 1) * p.shadow_tube_m
+    direction = np.divide(point_xy - radar_xy, length[:, None], out=np.zeros((n, 2)), where=length[:, None] > 0)
+    samples = radar_xy[owner] + along[:, None] * direction[owner]
+    out = np.zeros(n, dtype=bool)
+    if len(samples) and tree.n:
+        dist, _ = tree.query(samples, distance_upper_bound=p.shadow_tube_m)
+        out[owner[np.isfinite(dist)]] = True
+    return out
+
+
+def strict_doppler_keep(inputs: FilterInputs, p: LidarSurfaceParams) -> np.ndarray:
+    """(N,) bool: on a box of known velocity it matches that box's radial velocity; on none it is static."""
+    v_r = inputs.radial_velocity_comp_mps
+    tol = p.doppler.velocity_tolerance_mps
+    point, box = on_box_pairs(inputs, p.doppler.box_margin_m)
+    v_box_global = inputs.batch.ann_velocity_global_mps[box]
+    known = np.isfinite(v_box_global).all(axis=1)
+    rot_radar_from_global = inputs.global_from_radar[point][:, :3, :3].transpose(0, 2, 1)
+    v_box_radar = np.einsum("qij,qj->qi", rot_radar_from_global, np.nan_to_num(v_box_global))
+    expected = np.sum(v_box_radar[:, :2] * inputs.radial_unit_radar[point], axis=1)
+    on_known = np.zeros(len(inputs), dtype=bool)
+    on_known[point[known]] = True
+    keep = ~on_known & (np.abs(v_r) <= tol)
+    keep[point[known & (np.abs(v_r[point] - expected) <= tol)]] = True
+    keep[point[~known]] = True  # a box of unknown velocity agrees with anything
+    return keep
+
+
+def lidar_surface_keep(inputs: FilterInputs, p: LidarSurfaceParams) -> np.ndarray:
+    n = len(inputs)
+    lidar = inputs.lidar(1, False)
+    keep = np.zeros(n, dtype=bool)
+    if not n or not len(lidar):
+        return keep
+    batch = inputs.batch
+    solid = lidar.height_ego_m >= GROUND_HEIGHT_M
+    xy = ground_plane_xy(lidar_camera_xyz_m(lidar, batch.intrinsic), lidar.keyframe, batch.camera_from_global)
+    visible = camera_visible(lidar, solid, batch.image_size_px, p, len(batch))
+    idx = np.flatnonzero(solid)
+    tree = cKDTree(xy[idx], balanced_tree=False, compact_nodes=False)
+    radius = np.minimum(p.bev_radius_m + p.bev_radius_per_m * inputs.range_m, p.bev_radius_max_m)
+    owner, hit = _ball_pairs(tree, ground_plane_xy(inputs.camera_xyz_m, inputs.keyframe, batch.camera_from_global),
+                             radius)
+    count = np.bincount(owner, minlength=n)
+    seen = np.bincount(owner, weights=visible[idx[hit]], minlength=n)
+    keep = (count >= p.min_surface_points) & (seen >= p.visible_fraction * count)
+    low = idx[lidar.height_ego_m[idx] < p.shadow_height_m]
+    keep &= ~shadowed(inputs, cKDTree(xy[low], balanced_tree=False, compact_nodes=False), xy[low], p)
+    keep &= strict_doppler_keep(inputs, p)
+    keep &= boxes_keep(inputs, p.boxes)
+    return keep
