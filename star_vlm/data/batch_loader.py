@@ -9,6 +9,7 @@ SampleError becomes its SkippedSample, so both paths skip the same samples for t
 """
 from __future__ import annotations
 
+import gc
 import itertools
 import operator
 import os
@@ -91,13 +92,15 @@ def annotation_index(nusc: NuScenes) -> AnnotationIndex:
     by_sample: dict[str, list[int]] = {s["token"]: [] for s in nusc.sample}
     for i in sorted(here.tolist(), key=tokens.__getitem__):  # one sort by token, not one per sample and batch
         by_sample[rows[i]["sample_token"]].append(i)
-    return AnnotationIndex(
+    index = AnnotationIndex(
         row=row, tokens=tokens, instance_tokens=[r["instance_token"] for r in rows],
         categories=[r["category_name"] for r in rows],
         sample_rows={t: np.array(r, dtype=np.int64) for t, r in by_sample.items()}, center_global_m=center,
         size_wlh_m=_floats(rows, "size", 3), rotation_global=rotation_matrices(_floats(rows, "rotation", 4)),
         velocity_global_mps=velocity, attribute_motion=np.array([code_of[k] for k in keys], dtype=np.int8),
     )
+    gc.freeze()  # per-dataroot state, like the tables (tables.open_nuscenes): full collections skip it
+    return index
 
 
 class Files:

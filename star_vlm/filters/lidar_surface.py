@@ -73,7 +73,7 @@ def _ball_pairs(tree: cKDTree, query: np.ndarray, radius: np.ndarray | float) ->
     return np.repeat(np.arange(len(query)), lengths), flat
 
 
-def shadowed(inputs: FilterInputs, tree: cKDTree, low_xy: np.ndarray, p: LidarSurfaceParams) -> np.ndarray:
+def shadowed(inputs: FilterInputs, tree: cKDTree, p: LidarSurfaceParams) -> np.ndarray:
     """(N,) bool: a low lidar point lies within shadow_tube_m of the radar ray, nearer than range - margin."""
     n = len(inputs)
     radar_xy = ground_plane_xy(inputs.batch.camera_from_radar[inputs.point_sweep][:, :3, 3], inputs.keyframe,
@@ -111,26 +111,47 @@ def strict_doppler_keep(inputs: FilterInputs, p: LidarSurfaceParams) -> np.ndarr
     return keep
 
 
+def persistent(inputs: FilterInputs, p: LidarSurfaceParams) -> np.ndarray:
+    """(N,) bool: moving-looking, or a static-looking detection within the persistence radius (global x-y) in at
+    least min_persistent_sweeps of the history_sweeps earlier radar sweeps of its keyframe."""
+    tol = p.doppler.velocity_tolerance_mps
+    static = np.abs(inputs.radial_velocity_comp_mps) <= tol
+    if p.min_persistent_sweeps == 0:
+        return np.ones(len(inputs), dtype=bool)
+    history = inputs.earlier_radar(p.history_sweeps)
+    still = np.abs(history.radial_velocity_comp_mps) <= tol
+    side_by_side = lambda xy, k: np.column_stack([xy[:, 0] + k * KEYFRAME_SHIFT_M, xy[:, 1]])  # noqa: E731
+    tree = cKDTree(side_by_side(history.xy_global_m[still], history.keyframe[still]), balanced_tree=False,
+                   compact_nodes=False)
+    radius = p.persistence_radius_m + p.persistence_radius_per_m * inputs.range_m
+    point, hit = _ball_pairs(tree, side_by_side(inputs.global_xyz_m[:, :2], inputs.keyframe), radius)
+    sweeps = history.sweep[still][hit]
+    pairs = np.unique(point * (int(history.sweep.max(initial=0)) + 1) + sweeps)  # one vote per earlier sweep
+    votes = np.bincount(pairs // (int(history.sweep.max(initial=0)) + 1), minlength=len(inputs))
+    return ~static | (votes >= p.min_persistent_sweeps)
+
+
 def lidar_surface_keep(inputs: FilterInputs, p: LidarSurfaceParams) -> np.ndarray:
+    """(N,) bool: every test of the module docstring keeps it; a keyframe without lidar keeps nothing."""
     n = len(inputs)
     lidar = inputs.lidar(1, False)
-    keep = np.zeros(n, dtype=bool)
     if not n or not len(lidar):
-        return keep
+        return np.zeros(n, dtype=bool)
     batch = inputs.batch
     solid = lidar.height_ego_m >= GROUND_HEIGHT_M
     xy = ground_plane_xy(lidar_camera_xyz_m(lidar, batch.intrinsic), lidar.keyframe, batch.camera_from_global)
-    visible = camera_visible(lidar, solid, batch.image_size_px, p, len(batch))
     idx = np.flatnonzero(solid)
     tree = cKDTree(xy[idx], balanced_tree=False, compact_nodes=False)
     radius = np.minimum(p.bev_radius_m + p.bev_radius_per_m * inputs.range_m, p.bev_radius_max_m)
     owner, hit = _ball_pairs(tree, ground_plane_xy(inputs.camera_xyz_m, inputs.keyframe, batch.camera_from_global),
                              radius)
     count = np.bincount(owner, minlength=n)
-    seen = np.bincount(owner, weights=visible[idx[hit]], minlength=n)
-    keep = (count >= p.min_surface_points) & (seen >= p.visible_fraction * count)
-    low = idx[lidar.height_ego_m[idx] < p.shadow_height_m]
-    keep &= ~shadowed(inputs, cKDTree(xy[low], balanced_tree=False, compact_nodes=False), xy[low], p)
-    keep &= strict_doppler_keep(inputs, p)
-    keep &= boxes_keep(inputs, p.boxes)
+    keep = count >= p.min_surface_points
+    if p.visible_fraction > 0:
+        visible = camera_visible(lidar, solid, batch.image_size_px, p, len(batch))
+        keep &= np.bincount(owner, weights=visible[idx[hit]], minlength=n) >= p.visible_fraction * count
+    if p.line_of_sight:
+        low = idx[lidar.height_ego_m[idx] < p.shadow_height_m]
+        keep &= ~shadowed(inputs, cKDTree(xy[low], balanced_tree=False, compact_nodes=False), p)
+    keep &= strict_doppler_keep(inputs, p) & boxes_keep(inputs, p.boxes) & persistent(inputs, p)
     return keep
