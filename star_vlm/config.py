@@ -95,11 +95,11 @@ class LidarSurfaceParams(StrictModel):
     persistence_radius_m: float = pydantic.Field(0.5, gt=0.0)  # global x-y search radius at 0 m range ...
     persistence_radius_per_m: float = pydantic.Field(0.01, ge=0.0)  # ... growing by this per metre of range
     min_persistent_sweeps: int = pydantic.Field(3, ge=0)  # earlier sweeps with a static detection there (0: no test)
-    line_of_sight: bool = False  # drop a point with a low lidar surface on the radar's ray before it
-    shadow_tube_m: float = pydantic.Field(0.3, gt=0.0)  # half-width of the radar ray tested for nearer surfaces
-    shadow_margin_m: float = pydantic.Field(2.0, ge=0.0)  # the ray is tested up to range - this
-    shadow_reach_m: float = pydantic.Field(80.0, gt=0.0)  # and no farther than this from the radar
-    shadow_height_m: float = pydantic.Field(2.0, gt=0.0)  # lidar points lower than this (ego z) block the radar
+    line_of_sight: bool = True  # drop a point whose lidar surface a nearer lidar point hides from the camera
+    shadow_tube_m: float = pydantic.Field(0.3, gt=0.0)  # half-width (ground plane) of the camera ray tested
+    shadow_margin_m: float = pydantic.Field(2.0, ge=0.0)  # the ray is tested up to the point's distance - this
+    shadow_reach_m: float = pydantic.Field(80.0, gt=0.0)  # and no farther than this from the camera
+    shadow_band_m: float = pydantic.Field(0.2, ge=0.0)  # height band around the rays to the surface's lowest/highest
     doppler: DopplerParams = DopplerParams()
     boxes: BoxesParams = BoxesParams()
 

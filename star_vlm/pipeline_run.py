@@ -20,7 +20,7 @@ from nuscenes.nuscenes import NuScenes
 
 from star_vlm.config import BenchConfig
 from star_vlm.data.batch import KeyframeBatch, batch_from_records
-from star_vlm.data.batch_loader import AnnotationIndex, Files, annotation_index, load_batch
+from star_vlm.data.batch_loader import AnnotationIndex, Files, Walked, annotation_index, load_batch
 from star_vlm.data.lidar import LidarSource
 from star_vlm.data.loader import SkippedSample, ordered_samples, temporal_tokens
 from star_vlm.data.records import CameraFrame
@@ -110,12 +110,18 @@ def run_pipeline(dataroot: str | Path, version: str, cfg: BenchConfig = BenchCon
 
 def _batch_run(nusc: NuScenes, pairs: list, cfg: BenchConfig, index: AnnotationIndex, files: Files, dataroot: str,
                version: str) -> PipelineRun:
-    batch, skipped = load_batch(nusc, pairs, cfg, index, files)
+    walked = Walked()
+    batch, skipped = load_batch(nusc, pairs, cfg, index, files, walked)
     scene_of = {s["token"]: sc for sc, s in pairs}
     radar, anno = radar_queries_batch(batch, cfg, LidarSource(nusc)), anno_queries_batch(batch, cfg)
-    chains = [temporal_tokens(nusc, t, cfg.frames.count, cfg.frames.stride, cfg.frames.at_scene_start)
-              for t in batch.camera_tokens]
-    frames = _camera_frames(nusc, sorted({t for chain in chains for t in chain}))
+    chains = [walked.chains.get(t) or temporal_tokens(nusc, t, cfg.frames.count, cfg.frames.stride,
+                                                      cfg.frames.at_scene_start)
+              for t in batch.camera_tokens]  # the reference loader's keyframes (perturbations) are walked here
+
+    def sample_data(token: str) -> dict:
+        return walked.sample_data.get(token) or nusc.get("sample_data", token)
+
+    frames = _camera_frames(nusc, sorted({t for chain in chains for t in chain}), sample_data)
     sweep_bounds = np.searchsorted(batch.sweep_keyframe, np.arange(len(batch) + 1))
     ann_rows = list(map(index.row.__getitem__, batch.ann_tokens))
     root = nusc.dataroot
@@ -126,17 +132,17 @@ def _batch_run(nusc: NuScenes, pairs: list, cfg: BenchConfig, index: AnnotationI
         metas.append(KeyframeMeta(
             scene_token=scene["token"], scene_name=scene["name"], sample_token=sample_token, camera=frames[cam_token],
             frames=tuple(frames[t] for t in chains[b]), sweep_tokens=sweeps,
-            sweep_paths=tuple(os.path.join(root, nusc.get("sample_data", t)["filename"]) for t in sweeps),
+            sweep_paths=tuple(os.path.join(root, sample_data(t)["filename"]) for t in sweeps),
             instance_tokens=tuple(map(index.instance_tokens.__getitem__,
                                       ann_rows[anno.offsets[b]:anno.offsets[b + 1]]))))
     return PipelineRun(dataroot, version, cfg, batch, radar, anno, ego_labels_batch(batch), tuple(metas),
                        tuple(skipped))
 
 
-def _camera_frames(nusc: NuScenes, tokens: list[str]) -> dict[str, CameraFrame]:
+def _camera_frames(nusc: NuScenes, tokens: list[str], sample_data) -> dict[str, CameraFrame]:
     """`loader.camera_frame` of camera sample_data the batch loader has already checked (files, sizes, intrinsics),
-    with every pose and calibration converted in one vectorised pass."""
-    sds = [nusc.get("sample_data", t) for t in tokens]
+    with every pose and calibration converted in one vectorised pass; sample_data(token) -> record."""
+    sds = [sample_data(t) for t in tokens]
     poses = [nusc.get("ego_pose", sd["ego_pose_token"]) for sd in sds]
     calibs = [nusc.get("calibrated_sensor", sd["calibrated_sensor_token"]) for sd in sds]
     global_from_ego = transform_matrices(np.array([p["translation"] for p in poses], dtype=float).reshape(-1, 3),

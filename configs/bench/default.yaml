@@ -9,6 +9,7 @@ projection:
   border_px: 1.0         # devkit keeps 1 < u < W - 1, 1 < v < H - 1
 filter:                  # radar occlusion filter (docs/FILTERS.md); name selects, each filter reads its own section
   name: paper            # paper | any | none (= off) | lidar_neighbours | lidar_depth | boxes | doppler | combined
+                         # | lidar_surface (recommended where the sample has LIDAR_TOP, docs/FILTERS.md)
   paper:                 # paper: nearest neighbour in image coordinates
     radius_px: 30.0      # N, original image pixels
     depth_margin_m: 0.3  # tau
@@ -39,6 +40,31 @@ filter:                  # radar occlusion filter (docs/FILTERS.md); name select
   combined:              # boxes (not for rcs >= strong_return_rcs_dbsm) AND doppler AND lidar_depth (docs/FILTERS.md)
     strong_return_rcs_dbsm: 10.0   # null: boxes judge every point
     use_lidar: auto      # auto: where the sample has LIDAR_TOP | always | never
+  lidar_surface:         # lidar surface at the point, seen by the camera, persistent radar, strict doppler, boxes
+    bev_radius_m: 0.4    # ground-plane radius for lidar surface points: 0.4 m + 0.02 m per m of range, up to 1.5 m
+    bev_radius_per_m: 0.02
+    bev_radius_max_m: 1.5
+    min_surface_points: 1
+    visible_fraction: 0.0          # > 0: that share of the surface must pass the lidar z-buffer (measured no gain)
+    cell_px: 4.0
+    window_cells: [3, 9]
+    depth_margin_m: 0.5
+    depth_margin_rel: 0.02
+    history_sweeps: 8              # earlier radar sweeps searched for the same static point
+    persistence_radius_m: 0.5      # + 0.01 m per m of range
+    persistence_radius_per_m: 0.01
+    min_persistent_sweeps: 3       # 0: no persistence test
+    line_of_sight: true            # nearer lidar surface in the camera's view of the point's surface drops it
+    shadow_tube_m: 0.3
+    shadow_margin_m: 2.0
+    shadow_reach_m: 80.0
+    shadow_band_m: 0.2
+    doppler:
+      velocity_tolerance_mps: 0.5
+      box_margin_m: 1.0
+    boxes:
+      depth_margin_m: 2.0
+      on_box_margin_m: 0.5
 anno:
   category_prefixes: [vehicle., human.pedestrian.]
   iou_threshold: 0.3     # paper

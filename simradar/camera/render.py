@@ -5,6 +5,8 @@ Per frame (what is constant per camera comes from `background.camera_constants`)
   2. inverse-depth buffer = the ground plane's, then every visible box face depth-tested into it, writing its
      colours and instance id where it is nearest (raster.py: a true z-buffer, independent of drawing order);
   3. depth = 1 / inverse depth (0 where nothing), then the frame's exposure and sensor noise.
+Steps 1 and 3 run as two compiled full-frame passes (simradar.camera.fast) when numba is installed, else with
+numpy/OpenCV, the reference (`use_numba=False`): the same images, RGB to 1 DN (tests/camera/test_camera_fast.py).
 """
 from __future__ import annotations
 
@@ -14,11 +16,12 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from simradar.camera import fast
 from simradar.camera.background import camera_constants
 from simradar.camera.config import CameraConfig
 from simradar.camera.faces import BoxFaceGeometry, box_face_geometry, cached_box_face_geometry, visible_faces
 from simradar.camera.ground import marking_mask, road_mask
-from simradar.camera.texture import add_ground_grain
+from simradar.camera.texture import add_ground_grain, grain_levels
 from simradar.camera.pinhole import camera_from_global
 from simradar.camera.raster import face_polygons, rasterise
 from simradar.camera.shading import draw_light, face_colours
@@ -54,9 +57,13 @@ def _instance_values(ids: tuple[str, ...], instance_index: Mapping[str, int]) ->
 
 
 def render_frame(
-    snapshot: WorldSnapshot, camera: CameraConfig, rng: np.random.Generator, instance_index: Mapping[str, int]
+    snapshot: WorldSnapshot, camera: CameraConfig, rng: np.random.Generator, instance_index: Mapping[str, int],
+    use_numba: bool = True,
 ) -> CameraFrame:
-    """Render `snapshot` as seen by `camera`; `rng` drives this frame's light, colour jitter and noise."""
+    """Render `snapshot` as seen by `camera`; `rng` drives this frame's light, colour jitter and noise.
+
+    `use_numba=False` forces the numpy/OpenCV reference of the full-frame passes (same random draws)."""
+    compiled = use_numba and fast.AVAILABLE
     const = camera_constants(camera)
     render = camera.render
     size = (camera.width_px, camera.height_px)
@@ -69,14 +76,20 @@ def render_frame(
         const.noise_tile is not None) else (0, 0)
 
     # 1. Background and road (drawn in the rows that have ground: the camera matrix shifted to that band).
-    rgb = const.background_rgb.copy()
     row0 = const.ground_row0
-    band, band_size, band_k = rgb[row0:], (size[0], size[1] - row0), k - np.array([[0, 0, 0], [0, 0, row0], [0, 0, 0]])
+    band_size, band_k = (size[0], size[1] - row0), k - np.array([[0, 0, 0], [0, 0, row0], [0, 0, 0]])
     road = road_mask(snapshot.road, to_camera, band_k, band_size, render.near_plane_m)
-    cv2.copyTo(const.asphalt_rgb[row0:], road, band)
     markings = marking_mask(snapshot.road, to_camera, band_k, band_size, render.near_plane_m, render.marking_range_m)
-    cv2.copyTo(const.marking_rgb[row0:], markings, band)
-    add_ground_grain(rgb, snapshot.ego, camera)
+    if compiled:
+        rgb = np.empty_like(const.background_rgb)
+        fast.ground_pass(rgb, const.background_rgb, const.asphalt_rgb, const.marking_rgb, road, markings, row0,
+                         grain_levels(snapshot.ego, camera))
+    else:
+        rgb = const.background_rgb.copy()
+        band = rgb[row0:]
+        cv2.copyTo(const.asphalt_rgb[row0:], road, band)
+        cv2.copyTo(const.marking_rgb[row0:], markings, band)
+        add_ground_grain(rgb, snapshot.ego, camera)
 
     # 2. Boxes through the z-buffer (inverse depth: nearer is larger; the ground's is the start).
     inverse_depth = const.ground_inverse_depth.copy()
@@ -90,10 +103,16 @@ def render_frame(
     rasterise(polygons, colours, values, inverse_depth, rgb, instance, const.u_px, const.v_px)
 
     # 3. Depth, exposure, noise.
+    noise = None if const.noise_tile is None else (
+        const.noise_tile[noise_dy : noise_dy + size[1], noise_dx : noise_dx + size[0]])
+    if compiled:
+        depth = np.empty_like(inverse_depth)
+        fast.finish_pass(rgb, inverse_depth, depth, light.exposure, const.noise_tile, noise_dy, noise_dx,
+                         const.noise_offset_dn)
+        return CameraFrame(snapshot.timestamp_us, rgb, depth, instance)
     depth = cv2.divide(1.0, inverse_depth)  # 1 / 0 gives inf: sky, set to 0 next
     cv2.threshold(depth, float(np.finfo(np.float32).max), 0.0, cv2.THRESH_TOZERO_INV, dst=depth)
-    if const.noise_tile is not None:  # one pass: exposure * rgb + noise (the tile's mean is taken off)
-        noise = const.noise_tile[noise_dy : noise_dy + size[1], noise_dx : noise_dx + size[0]]
+    if noise is not None:  # one pass: exposure * rgb + noise (the tile's mean is taken off)
         cv2.addWeighted(rgb, light.exposure, noise, 1.0, -float(const.noise_offset_dn), dst=rgb)
     else:
         cv2.convertScaleAbs(rgb, dst=rgb, alpha=light.exposure)

@@ -106,6 +106,13 @@ def _levels(grain: GroundGrain, ego: EgoState) -> np.ndarray:
                                borderValue=TILE_ZERO)
 
 
+def grain_levels(ego: EgoState, camera: CameraConfig) -> tuple[np.ndarray, GroundGrain] | None:
+    """The stored tile levels (rows, W) uint8 under the ground band for this ego pose and the camera's GroundGrain
+    (for the compiled pass, `simradar.camera.fast.ground_pass`), or None if no ground is textured."""
+    grain = ground_grain(camera)
+    return None if grain is None else (_levels(grain, ego), grain)
+
+
 def grain_offset_dn(ego: EgoState, camera: CameraConfig) -> np.ndarray | None:
     """(rows, W) float32 signed grain of the ground band (rows from `ground_grain(camera).row0`), DN."""
     grain = ground_grain(camera)

@@ -152,12 +152,31 @@ def _can_velocity(dataroot: str, scene_name: str, t_us: int, source: str, files:
     return vel
 
 
-def _walk(nusc: NuScenes, token: str, steps: int) -> str:
+def _walk(nusc: NuScenes, sd: dict, steps: int) -> dict:
+    """The sample_data record `steps` prev links before `sd`."""
     for _ in range(steps):
-        token = nusc.get("sample_data", token)["prev"]
-        if not token:
+        if not sd["prev"]:
             raise _Reject
-    return token
+        sd = nusc.get("sample_data", sd["prev"])
+    return sd
+
+
+def _pose_pair(nusc: NuScenes, sample: dict, cam: dict) -> tuple[dict, dict] | None:
+    """loader.velocity_pose_pair, the other channels looked up only where the camera has no pair (rare)."""
+    first = nusc.get("sample_data", cam["prev"]) if cam["prev"] else cam
+    last = nusc.get("sample_data", cam["next"]) if cam["next"] else cam
+    if int(last["timestamp"]) > int(first["timestamp"]):
+        return first, last
+    return velocity_pose_pair(nusc, sample, cam)
+
+
+@dataclass
+class Walked:
+    """What `load_batch` read of the tables beyond the batch, so that the keyframe metadata (pipeline_run) needs no
+    second walk: each loaded keyframe's camera chain and the sample_data records it visited."""
+
+    chains: dict[str, tuple[str, ...]] = field(default_factory=dict)  # keyframe camera -> K tokens, oldest first
+    sample_data: dict[str, dict] = field(default_factory=dict)  # token -> record (camera frames, radar sweeps)
 
 
 def _pcd_layout(path: str, blob: bytes, cache: dict) -> tuple[np.dtype, int, int]:
@@ -187,12 +206,13 @@ def _pcd_layout(path: str, blob: bytes, cache: dict) -> tuple[np.dtype, int, int
 
 
 def load_batch(nusc: NuScenes, pairs: list[tuple[dict, dict]], cfg: BenchConfig,
-               index: AnnotationIndex | None = None,
-               _files: Files | None = None) -> tuple[KeyframeBatch, list[SkippedSample]]:
+               index: AnnotationIndex | None = None, _files: Files | None = None,
+               walked: Walked | None = None) -> tuple[KeyframeBatch, list[SkippedSample]]:
     """The KeyframeBatch of the usable (scene, sample) pairs, in order, and the skipped ones with their reasons.
 
     Same content as `batch_from_records([load_keyframe(...) ...])`. With calibration perturbations active the
-    reference loader is used (stress runs are not the hot path).
+    reference loader is used (stress runs are not the hot path). `walked`, if given, receives the camera chains
+    and records of the keyframes loaded by the fast path (not of those the reference loader read).
     """
     if cfg.perturbation.active:
         records, skipped = [], []
@@ -227,19 +247,19 @@ def load_batch(nusc: NuScenes, pairs: list[tuple[dict, dict]], cfg: BenchConfig,
             cam = nusc.get("sample_data", data[cam_ch])
             if not files.exists(cam["filename"]) or not _size_ok(cam):
                 raise _Reject
-            token = cam["token"]
+            frames = [cam]
             for _ in range(k - 1):  # the temporal frames: prev links exist and their images too
                 try:
-                    token = _walk(nusc, token, stride)
+                    frame = _walk(nusc, frames[-1], stride)
                 except _Reject:
                     if cfg.frames.at_scene_start == "skip":
                         raise
                     break
-                frame = nusc.get("sample_data", token)
                 if not (files.exists(frame["filename"]) and _size_ok(frame)
                         and _intrinsic_ok(nusc, frame, intrinsic_ok)):
                     raise _Reject
-            pair = velocity_pose_pair(nusc, sample, cam)
+                frames.append(frame)
+            pair = _pose_pair(nusc, sample, cam)
             prev, nxt = (cam, cam) if pair is None else pair  # no pair: equal times give NaN velocities
             chain, token = [], data[radar_ch]
             while token and len(chain) < cfg.radar.sweeps:
@@ -267,13 +287,19 @@ def load_batch(nusc: NuScenes, pairs: list[tuple[dict, dict]], cfg: BenchConfig,
             sweeps.append((b, i, sd["token"], calib(sd["calibrated_sensor_token"]), pose(sd["ego_pose_token"])))
             blobs.append((blob, layout))
         anns.append(rows[wanted[rows]])
+        if walked is not None:  # loader.temporal_tokens: the oldest frame repeated at a scene start ("repeat")
+            walked.chains[cam["token"]] = ((frames[-1]["token"],) * (k - len(frames))
+                                           + tuple(f["token"] for f in frames[::-1]))
+            walked.sample_data.update((f["token"], f) for f in frames)
+            walked.sample_data.update((sd["token"], sd) for sd, _, _ in chain)
     for scene, sample in rejected:
         _reference_reject(nusc, scene, sample, cfg, skipped)
     decoded, bad = _decode(blobs, cfg.radar.filter)
     order = {p[1]["token"]: i for i, p in enumerate(pairs)}
     if len(bad):  # a NaN inside a cloud: those samples go through the reference loader, the rest is rebuilt
         bad_samples = {kf[sweeps[s][0]][1]["token"] for s in bad}
-        batch, _ = load_batch(nusc, [kf_[:2] for kf_ in kf if kf_[1]["token"] not in bad_samples], cfg, index, files)
+        batch, _ = load_batch(nusc, [kf_[:2] for kf_ in kf if kf_[1]["token"] not in bad_samples], cfg, index, files,
+                              walked)
         for scene, sample, *_rest in kf:
             if sample["token"] in bad_samples:
                 _reference_reject(nusc, scene, sample, cfg, skipped)

@@ -1,19 +1,24 @@
-"""Filter `lidar_surface`: keep a radar point only where the lidar shows a camera-visible surface the radar can see.
+"""Filter `lidar_surface`: keep a radar point only where the lidar shows a surface there that the camera sees, and
+the radar saw it before.
 
-A 2-D radar reports no height, so each radar point is lifted to the surfaces LIDAR_TOP sees at its bird's-eye
-position (non-ground lidar points within `bev_radius_m` in the ground plane, at any height). A point is kept only if
-- (surface) at least `min_surface_points` such lidar points exist: a point in free space is clutter or a ghost;
-- (camera) at least `visible_fraction` of them are camera-visible: each lidar point is tested against a sparse
-  z-buffer of all the keyframe's projected non-ground lidar points (min depth per `cell_px` cell, spread over
-  `window_cells` cells to bridge the gaps between lidar rings), visible if not deeper than it by the margin;
-- (line of sight) no non-ground lidar point lower than `shadow_height_m` lies within `shadow_tube_m` of the radar's
-  ray before the point, `shadow_margin_m` short of its range: the radar cannot see behind a surface, so such a
-  point is a false alarm or a return from under a body;
+A 2-D radar reports no height, so each radar point is lifted to the surfaces LIDAR_TOP sees at its ground-plane
+position (non-ground lidar points within a radius growing with range, at any height). A point is kept only if
+- (surface) at least `min_surface_points` such lidar points exist: a point in free space is clutter or a ghost,
+  and a point beyond the lidar's reach is not confirmed (dropped);
+- (camera, optional: `visible_fraction` > 0) that share of them is camera-visible in a sparse z-buffer of the
+  keyframe's projected non-ground lidar points (min depth per `cell_px` cell, spread over `window_cells` cells);
+- (line of sight, `line_of_sight`) no lidar point within `shadow_tube_m` of the camera's ray to it (ground plane),
+  nearer by more than `shadow_margin_m`, lies in the height band through which the camera sees the point's lidar
+  surface (rays from the camera to the surface's lowest and highest lidar point, +- `shadow_band_m`): the truth
+  scatterer may be anywhere on that surface, so a surface the camera sees only in part is dropped;
+- (persistence) a static-looking point has a static-looking detection within a radius (global x-y, growing with
+  range) in at least `min_persistent_sweeps` of the `history_sweeps` earlier radar sweeps: false alarms are
+  uniform and independent sweep to sweep, surfaces are not (moving-looking points must match a box, next test);
 - (doppler) on an annotated box of known velocity (footprint + `doppler.box_margin_m`) its compensated radial
   velocity matches that box, elsewhere it is static (within `doppler.velocity_tolerance_mps`);
-- (boxes) the `boxes` rule keeps it (not behind a box it is not on).
-Batched over keyframes: one k-d tree of the lidar points in the ground plane (keyframes side by side), a scatter-min
-z-buffer and one minimum filter for all keyframes. A keyframe without lidar keeps no point (nothing confirms it).
+- (boxes) the `boxes` rule keeps it (not behind an annotated box it is not on).
+Batched over keyframes: k-d trees in the ground plane with keyframes side by side, scatter-min z-buffer and
+min/max reductions with `np.minimum.at`; per keyframe only the table walk of the sweep readers is Python.
 """
 from __future__ import annotations
 
@@ -73,23 +78,45 @@ def _ball_pairs(tree: cKDTree, query: np.ndarray, radius: np.ndarray | float) ->
     return np.repeat(np.arange(len(query)), lengths), flat
 
 
-def shadowed(inputs: FilterInputs, tree: cKDTree, p: LidarSurfaceParams) -> np.ndarray:
-    """(N,) bool: a low lidar point lies within shadow_tube_m of the radar ray, nearer than range - margin."""
-    n = len(inputs)
-    radar_xy = ground_plane_xy(inputs.batch.camera_from_radar[inputs.point_sweep][:, :3, 3], inputs.keyframe,
-                               inputs.batch.camera_from_global)
+def camera_height_m(lidar: LidarBatch, xyz_camera_m: np.ndarray, up_camera: np.ndarray, keyframes: int) -> np.ndarray:
+    """(B,) camera height above the ego ground of each keyframe: the (lower) median over its lidar points of
+    ego z - up . p (the same for every point of a rigid sweep); 0 where a keyframe has no lidar."""
+    offset = lidar.height_ego_m - np.sum(xyz_camera_m * up_camera[lidar.keyframe], axis=1)
+    order = np.lexsort((offset, lidar.keyframe))
+    count = np.bincount(lidar.keyframe, minlength=keyframes)
+    start = np.cumsum(count) - count
+    out = np.zeros(keyframes)
+    has = count > 0
+    out[has] = offset[order[start[has] + (count[has] - 1) // 2]]
+    return out
+
+
+def occluded_from_camera(inputs: FilterInputs, lidar_xy: np.ndarray, lidar_height_m: np.ndarray,
+                         camera_height: np.ndarray, low_m: np.ndarray, high_m: np.ndarray,
+                         p: LidarSurfaceParams) -> np.ndarray:
+    """(N,) bool: a lidar point within shadow_tube_m (ground plane) of the camera's ray to the radar point, nearer
+    than its distance - shadow_margin_m, lies in the height band the camera looks through to see the point's lidar
+    surface (its heights low_m .. high_m, +- shadow_band_m): it hides at least part of that surface."""
+    n, tube = len(inputs), p.shadow_tube_m
+    cam_xy = np.column_stack([inputs.keyframe * KEYFRAME_SHIFT_M, np.zeros(n)])
     point_xy = ground_plane_xy(inputs.camera_xyz_m, inputs.keyframe, inputs.batch.camera_from_global)
-    length = np.linalg.norm(point_xy - radar_xy, axis=1)
-    reach = np.clip(length - p.shadow_margin_m, 0.0, p.shadow_reach_m)
-    steps = np.floor(reach / p.shadow_tube_m).astype(np.int64)  # samples every tube width: the tube is covered
+    length = np.linalg.norm(point_xy - cam_xy, axis=1)
+    steps = np.floor(np.clip(length - p.shadow_margin_m, 0.0, p.shadow_reach_m) / tube).astype(np.int64)
     owner = np.repeat(np.arange(n), steps)
-    along = (np.arange(int(steps.sum())) - np.repeat(np.cumsum(steps) - steps, steps) + 1) * p.shadow_tube_m
-    direction = np.divide(point_xy - radar_xy, length[:, None], out=np.zeros((n, 2)), where=length[:, None] > 0)
-    samples = radar_xy[owner] + along[:, None] * direction[owner]
+    along = (np.arange(int(steps.sum())) - np.repeat(np.cumsum(steps) - steps, steps) + 1) * tube
+    direction = np.divide(point_xy - cam_xy, length[:, None], out=np.zeros((n, 2)), where=length[:, None] > 0)
+    samples = cam_xy[owner] + along[:, None] * direction[owner]
     out = np.zeros(n, dtype=bool)
-    if len(samples) and tree.n:
-        dist, _ = tree.query(samples, distance_upper_bound=p.shadow_tube_m)
-        out[owner[np.isfinite(dist)]] = True
+    if not len(samples) or not len(lidar_xy):
+        return out
+    sample, hit = _ball_pairs(cKDTree(lidar_xy, balanced_tree=False, compact_nodes=False), samples, tube)
+    q = owner[sample]
+    fraction = along[sample] / length[q]
+    h_cam = camera_height[inputs.keyframe[q]]
+    lo = h_cam + (low_m[q] - h_cam) * fraction - p.shadow_band_m
+    hi = h_cam + (high_m[q] - h_cam) * fraction + p.shadow_band_m
+    blocks = (lidar_height_m[hit] >= lo) & (lidar_height_m[hit] <= hi)
+    out[q[blocks]] = True
     return out
 
 
@@ -139,7 +166,8 @@ def lidar_surface_keep(inputs: FilterInputs, p: LidarSurfaceParams) -> np.ndarra
         return np.zeros(n, dtype=bool)
     batch = inputs.batch
     solid = lidar.height_ego_m >= GROUND_HEIGHT_M
-    xy = ground_plane_xy(lidar_camera_xyz_m(lidar, batch.intrinsic), lidar.keyframe, batch.camera_from_global)
+    xyz = lidar_camera_xyz_m(lidar, batch.intrinsic)
+    xy = ground_plane_xy(xyz, lidar.keyframe, batch.camera_from_global)
     idx = np.flatnonzero(solid)
     tree = cKDTree(xy[idx], balanced_tree=False, compact_nodes=False)
     radius = np.minimum(p.bev_radius_m + p.bev_radius_per_m * inputs.range_m, p.bev_radius_max_m)
@@ -151,7 +179,11 @@ def lidar_surface_keep(inputs: FilterInputs, p: LidarSurfaceParams) -> np.ndarra
         visible = camera_visible(lidar, solid, batch.image_size_px, p, len(batch))
         keep &= np.bincount(owner, weights=visible[idx[hit]], minlength=n) >= p.visible_fraction * count
     if p.line_of_sight:
-        low = idx[lidar.height_ego_m[idx] < p.shadow_height_m]
-        keep &= ~shadowed(inputs, cKDTree(xy[low], balanced_tree=False, compact_nodes=False), p)
+        height = lidar.height_ego_m[idx[hit]]
+        low, high = np.full(n, np.inf), np.full(n, -np.inf)
+        np.minimum.at(low, owner, height)
+        np.maximum.at(high, owner, height)
+        h_cam = camera_height_m(lidar, xyz, batch.camera_from_global[:, :3, 2], len(batch))
+        keep &= ~occluded_from_camera(inputs, xy[idx], lidar.height_ego_m[idx], h_cam, low, high, p)
     keep &= strict_doppler_keep(inputs, p) & boxes_keep(inputs, p.boxes) & persistent(inputs, p)
     return keep

@@ -8,6 +8,7 @@ import numpy as np
 from star_vlm.data.batch import KeyframeBatch
 from star_vlm.data.lidar import LidarBatch
 from star_vlm.data.pcd import COL
+from star_vlm.data.radar_history import RadarHistory
 from star_vlm.filters import FilterInputs
 
 F_PX, CX_PX, CY_PX = 1000.0, 800.0, 450.0
@@ -43,10 +44,17 @@ def batch(keyframes: int, boxes: list[dict] | None = None) -> KeyframeBatch:
 
 
 class HandLidar:
-    """A lidar source that returns the hand-placed LidarBatch (and records how it was asked)."""
+    """A sweep source that returns the hand-placed LidarBatch and earlier radar sweeps (and records how it was
+    asked)."""
 
-    def __init__(self, lidar: LidarBatch):
+    def __init__(self, lidar: LidarBatch, history: RadarHistory | None = None):
         self.lidar, self.calls = lidar, []
+        self.history = history or RadarHistory(np.zeros((0, 2)), np.zeros(0), np.zeros(0, np.int64),
+                                               np.zeros(0, np.int64))
+
+    def earlier_radar(self, batch, sweeps):
+        self.calls.append(("radar", sweeps))
+        return self.history
 
     def project(self, batch, sweeps, move_with_boxes):
         self.calls.append((sweeps, move_with_boxes))
@@ -60,7 +68,19 @@ def lidar_batch(rows: list[tuple[int, float, float, float, float]], keyframes: i
                       np.isin(np.arange(keyframes), a[:, 0].astype(int)))
 
 
-def inputs(kb: KeyframeBatch, points: list[dict], lidar: LidarBatch | None = None) -> FilterInputs:
+def world_lidar(rows: list[tuple[int, float, float, float]], keyframes: int) -> LidarBatch:
+    """rows: (keyframe, x, y, z) global = radar frame; the camera sits on the ground (height 0), so ego z = z."""
+    return lidar_batch([(k, *pixel(x, y, z), x, z) for k, x, y, z in rows], keyframes)
+
+
+def history(rows: list[tuple[int, int, float, float, float]]) -> RadarHistory:
+    """Earlier radar sweeps: rows (keyframe, sweep, x, y, compensated radial velocity), global frame."""
+    a = np.array(rows, dtype=float).reshape(-1, 5)
+    return RadarHistory(a[:, 2:4], a[:, 4], a[:, 0].astype(np.int64), a[:, 1].astype(np.int64))
+
+
+def inputs(kb: KeyframeBatch, points: list[dict], lidar: LidarBatch | None = None,
+           radar_history: RadarHistory | None = None) -> FilterInputs:
     """points: dicts keyframe, xyz (radar = global frame), optional v_comp (vx, vy)."""
     n = len(points)
     rows = np.zeros((n, 18))
@@ -69,4 +89,5 @@ def inputs(kb: KeyframeBatch, points: list[dict], lidar: LidarBatch | None = Non
         rows[i, [COL["vx_comp"], COL["vy_comp"]]] = p.get("v_comp", (0.0, 0.0))
     kf = np.array([p["keyframe"] for p in points], dtype=np.int64)
     uv = np.array([pixel(*p["xyz"]) for p in points], dtype=float).reshape(-1, 2)
-    return FilterInputs(kb, uv, rows[:, 0].copy(), kf, rows, kf.copy(), None if lidar is None else HandLidar(lidar))
+    return FilterInputs(kb, uv, rows[:, 0].copy(), kf, rows, kf.copy(),
+                       None if lidar is None else HandLidar(lidar, radar_history))
