@@ -20,7 +20,9 @@ totals (total stage time / total JPEG time: the amortised cost). The goal is sen
   - the truth PNGs also written by OpenCV's libpng at its fastest settings (the writer before the zlib-ng one);
   - every other scenario given by --scenarios (default: configs/sim/urban.yaml where it exists), its cost per
     camera frame and its ratio to the first scenario's (issue 8: urban within 1.5x of highway);
-  - the lidar per camera frame with the rig's lidar enabled (where the rig has a lidar section; issue 9: <= 1x);
+  - the lidar per camera frame with the rig's lidar enabled (where the rig has a lidar section; issue 9: <= 1x):
+    simulate_sweep, the sweep's own snapshot (timed again at the same time: the traffic steps a snapshot crosses
+    are paid by whichever event comes first, with or without the lidar) and writing its files and rows;
   - the whole `simradar generate` process of one --process-seconds scene per camera frame, in CPU seconds (the
     wall time too), interpreter start-up (`python -c pass`) taken off (goal <= 6x), and the imports' share.
 Peak memory is measured in fresh processes running `generate()` on a short and a long episode (tracemalloc peak
@@ -159,6 +161,10 @@ def time_scene(config: SimConfig, root: Path, max_frames: int | None) -> tuple[l
     windows: list[dict[str, float]] = []
     jpeg_s: list[float] = []
     counts = {"camera_frames": 0, "radar_sweeps": 0, "radar_points": 0, "boxes": 0, "lidar_sweeps": 0}
+    # Per camera-frame window, beside the stages: a lidar sweep's own snapshot (the same time again: the
+    # interpolation only, as the traffic steps it crosses are paid by whichever event comes first) and its writing.
+    lidar_snapshot_s: list[float] = []
+    lidar_write_s: list[float] = []
     opencv_png_s: list[float] = []
     if HAS_LIDAR and config.rig.lidar.enabled:
         from simradar.generate import STREAM_LIDAR
@@ -190,11 +196,20 @@ def time_scene(config: SimConfig, root: Path, max_frames: int | None) -> tuple[l
                 counts["camera_frames"] += 1
                 counts["boxes"] += len(snapshot.all_boxes)
                 windows.append(_window_stages(inner.take(), outer.take()))
+                lidar_snapshot_s.append(0.0)
+                lidar_write_s.append(0.0)
             elif sensor == "lidar":
                 with outer.timed("lidar"):
                     lidar_sweep = simulate_lidar_sweep(snapshot, config.rig.lidar, lidar_rng)
+                start = time.perf_counter()
+                traffic.snapshot(timestamp_us)
+                snapshot_s = time.perf_counter() - start
+                start = time.perf_counter()
                 with outer.timed("writer"):
                     writer.lidar_sweep(index, snapshot, lidar_sweep)
+                if windows:
+                    lidar_snapshot_s[-1] += snapshot_s
+                    lidar_write_s[-1] += time.perf_counter() - start
                 counts["lidar_sweeps"] += 1
                 if windows:
                     stages = _window_stages(inner.take(), outer.take())
@@ -220,6 +235,7 @@ def time_scene(config: SimConfig, root: Path, max_frames: int | None) -> tuple[l
             windows[-1] = {s: windows[-1][s] + stages[s] for s in STAGES}
     counts["loop_wall_s"] = time.perf_counter() - loop_start  # includes the yardsticks and the timers
     counts["opencv_png_s"] = opencv_png_s
+    counts["lidar_snapshot_s"], counts["lidar_write_s"] = lidar_snapshot_s, lidar_write_s
     return windows, jpeg_s, counts
 
 
@@ -338,8 +354,9 @@ def print_table(result: dict) -> None:
               f"{'met' if row['cost_vs_first'] <= GOAL_URBAN_RATIO else 'NOT met'}")
     if result["lidar"] is not None:
         lid = result["lidar"]
-        print(f"lidar ({lid['sweeps']} sweeps over {lid['camera_frames']} camera frames): {lid['total_ratio']:.2f}x "
-              f"JPEG per camera frame (goal <= {GOAL_LIDAR_RATIO}x): "
+        print(f"lidar ({lid['sweeps']} sweeps over {lid['camera_frames']} camera frames), x JPEG per camera frame: "
+              f"simulate {lid['simulate_ratio']:.2f} + own snapshots {lid['snapshot_ratio']:.2f} + writing "
+              f"{lid['write_ratio']:.2f} = {lid['total_ratio']:.2f}x (goal <= {GOAL_LIDAR_RATIO}x): "
               f"{'met' if lid['total_ratio'] <= GOAL_LIDAR_RATIO else 'NOT met'}")
     if result["process"] is not None:
         pr = result["process"]
@@ -398,8 +415,12 @@ def main(argv: list[str] | None = None) -> int:
         lidar_config = load_sim_config(args.config, ["scenes=1", f"scene_seconds={args.seconds}",
                                                      "rig.lidar.enabled=true"])
         w, j, c = _timed_run(lidar_config, args.frames)
-        lidar = {"total_ratio": ratios(w, j, args.warmup)["stages"]["lidar"]["total_ratio"],
+        jpeg_total_s = sum(j[args.warmup:])
+        lidar = {"simulate_ratio": ratios(w, j, args.warmup)["stages"]["lidar"]["total_ratio"],
+                 "snapshot_ratio": sum(c["lidar_snapshot_s"][args.warmup:]) / jpeg_total_s,
+                 "write_ratio": sum(c["lidar_write_s"][args.warmup:]) / jpeg_total_s,
                  "sweeps": c["lidar_sweeps"], "camera_frames": c["camera_frames"]}
+        lidar["total_ratio"] = lidar["simulate_ratio"] + lidar["snapshot_ratio"] + lidar["write_ratio"]
     process = None
     if args.process_seconds > 0:
         process = whole_process(args.config, args.process_seconds, timing["jpeg_median_ms"] / 1e3)

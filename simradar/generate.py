@@ -123,10 +123,9 @@ def generate_scene(root: Path, config: SimConfig, scene_index: int, registry: In
             writer.camera_frame(index, snapshot, frame)
         elif sensor == "radar":
             writer.radar_sweep(index, snapshot, simulate_sweep(snapshot, config.rig.radar, radar_rng))
-        else:  # lidar sweeps are not counted in `progress` (its total counts camera frames and radar sweeps)
+        else:
             writer.lidar_sweep(index, snapshot, simulate_lidar_sweep(snapshot, config.rig.lidar, lidar_rng))
-            continue
-        progress(1)
+        progress(1)  # one per event: the bar's total counts camera frames, radar and lidar sweeps
     return writer.finish()
 
 
@@ -154,7 +153,7 @@ def generate(config: SimConfig, root: Path, resume: bool = False, overwrite: boo
         write_json_atomic(root / layout.manifest_path(), manifest(config, complete=False))
         fragments = {i: read_fragment(root, i) for i in range(config.scenes)}
         todo = [i for i, fragment in fragments.items() if fragment is None]
-        frames = [len(p.camera_timestamps_us) + len(p.radar_timestamps_us) for p in plans]
+        frames = [len(p.camera_timestamps_us) + len(p.radar_timestamps_us) + len(p.lidar_timestamps_us) for p in plans]
         with tqdm(total=sum(frames), unit="frame", disable=not show_progress, dynamic_ncols=True) as bar:
             bar.update(sum(frames[i] for i in fragments if i not in todo))
             if not sharded:

@@ -85,16 +85,16 @@ class LidarSurfaceParams(StrictModel):
     bev_radius_m: float = pydantic.Field(0.4, gt=0.0)  # ground-plane search radius at 0 m radar range ...
     bev_radius_per_m: float = pydantic.Field(0.02, ge=0.0)  # ... growing by this per metre of range ...
     bev_radius_max_m: float = pydantic.Field(1.5, gt=0.0)  # ... up to this
-    min_surface_points: int = pydantic.Field(1, ge=1)  # fewer non-ground lidar points in the radius: free space
+    min_surface_points: int = pydantic.Field(1, ge=0)  # fewer non-ground lidar points in the radius: free space
     visible_fraction: float = pydantic.Field(0.0, ge=0.0, le=1.0)  # share of them the camera must see (0: not tested)
     cell_px: float = pydantic.Field(4.0, gt=0.0)  # z-buffer cell, original image pixels
     window_cells: tuple[int, int] = (3, 9)  # (u, v) cells the z-buffer minimum spreads over (rings are ~30 px apart)
     depth_margin_m: float = pydantic.Field(0.5, ge=0.0)  # a lidar point this much deeper than the z-buffer is hidden
     depth_margin_rel: float = pydantic.Field(0.02, ge=0.0)  # ... plus this share of its depth
-    history_sweeps: int = pydantic.Field(8, ge=1, le=30)  # earlier radar sweeps searched for the same static point
-    persistence_radius_m: float = pydantic.Field(0.5, gt=0.0)  # global x-y search radius at 0 m range ...
+    history_sweeps: int = pydantic.Field(12, ge=1, le=30)  # earlier radar sweeps searched for the same static point
+    persistence_radius_m: float = pydantic.Field(0.3, gt=0.0)  # global x-y search radius at 0 m range ...
     persistence_radius_per_m: float = pydantic.Field(0.01, ge=0.0)  # ... growing by this per metre of range
-    min_persistent_sweeps: int = pydantic.Field(3, ge=0)  # earlier sweeps with a static detection there (0: no test)
+    min_persistent_sweeps: int = pydantic.Field(0, ge=0)  # earlier sweeps with a static detection there (0: no test)
     line_of_sight: bool = True  # drop a point whose lidar surface a nearer lidar point hides from the camera
     shadow_tube_m: float = pydantic.Field(0.3, gt=0.0)  # half-width (ground plane) of the camera ray tested
     shadow_margin_m: float = pydantic.Field(2.0, ge=0.0)  # the ray is tested up to the point's distance - this

@@ -70,7 +70,7 @@ class PipelineRun:
         return provenance(self.dataroot, self.version, self.cfg)
 
 
-BATCH_KEYFRAMES = 64  # per-batch set-up is amortised, the arrays still fit in cache (bench_pipeline.py)
+BATCH_KEYFRAMES = 256  # per-batch set-up amortised (CPU per keyframe at 16 / 64 / 256 / 1600: 1.5 / 1.1 / 1.0 / 1.0)
 
 
 def scene_groups(pairs: list[tuple[dict, dict]]) -> list[list[tuple[dict, dict]]]:

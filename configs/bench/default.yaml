@@ -50,10 +50,10 @@ filter:                  # radar occlusion filter (docs/FILTERS.md); name select
     window_cells: [3, 9]
     depth_margin_m: 0.5
     depth_margin_rel: 0.02
-    history_sweeps: 8              # earlier radar sweeps searched for the same static point
-    persistence_radius_m: 0.5      # + 0.01 m per m of range
+    history_sweeps: 12             # earlier radar sweeps searched for the same static point
+    persistence_radius_m: 0.3      # + 0.01 m per m of range
     persistence_radius_per_m: 0.01
-    min_persistent_sweeps: 3       # 0: no persistence test
+    min_persistent_sweeps: 0       # 0: no persistence test; 3 where the radar has false alarms (docs/FILTERS.md)
     line_of_sight: true            # nearer lidar surface in the camera's view of the point's surface drops it
     shadow_tube_m: 0.3
     shadow_margin_m: 2.0

@@ -40,12 +40,14 @@ radar:
   sidelobe_loss_db: 6.0
   ground_reflection_coefficient: 0.4
   wavelength_m: 0.0039
-  reference_snr_db: 5.0
+  # From the data sheet's far range: a 10 dBsm car detected with Pd 0.5 at 250 m in the far beam needs SNR 12.8 dB
+  # there (Swerling I, Pfa 1e-6), so 12.8 - 10 + 40 log10(250 / 100) = 18.7 dB for 0 dBsm at 100 m.
+  reference_snr_db: 18.7
   reference_range_m: 100.0
   false_alarm_probability: 1.0e-06
   max_detections: 125
   vehicle_point_spacing_m: 1.5
-  scenery_point_spacing_m: 4.0
+  scenery_point_spacing_m: 1.79  # the far scan's range cell: rough surfaces seen at grazing fill one per cell
   azimuth_cell_deg: 1.6
   max_points_per_vehicle: 6
   max_points_per_scenery: 4
@@ -57,6 +59,7 @@ radar:
   scatterer_height_fraction: [0.2, 0.6]
   underbody_probability: 0.3
   underbody_loss_db: 8.0
+  vehicle_ground_clearance_m: 0.2  # passenger cars 0.15-0.2 m: kerb edges are seen under parked cars
   range_noise_m: 0.1
   azimuth_noise_deg: 0.3
   velocity_noise_mps: 0.05
@@ -65,8 +68,10 @@ radar:
   velocity_resolution_mps: 0.25
   rcs_resolution_dbsm: 0.5
   rcs_limits_dbsm: [-64.0, 63.5]
-  clutter_rate_per_sweep: 100.0  # simradar calibrate vs the real reference (urban, see docs/SIM_TO_REAL.md)
-  clutter_rcs_mean_dbsm: 3.94  # simradar calibrate vs the real reference
+  # False alarms follow from the detector: Pfa 1e-6 x range-azimuth cells (250/1.79 x 18/1.6 + 70/0.39 x 90/4.5
+  # + 20/0.39 x 120/12.3 = 1571 + 3590 + 500 = 5661) = 0.0057 per sweep; RCS from the threshold SNR at each range.
+  clutter_rate_per_sweep: null
+  clutter_rcs_mean_dbsm: null
   clutter_rcs_std_db: 4.0
   clutter_velocity_std_mps: 0.1
   ghost_probability: 0.15

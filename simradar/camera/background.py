@@ -8,8 +8,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from simradar.camera.config import CameraConfig
-from simradar.camera.pinhole import pixels_to_rays, plane_inverse_depth
-from simradar.camera.shading import ASPHALT_ALBEDO, GROUND_ALBEDO, MARKING_ALBEDO, ground_rgb, sky_rgb
+from simradar.camera.pinhole import plane_inverse_depth, ray_grid
+from simradar.camera.shading import (ASPHALT_ALBEDO, GROUND_ALBEDO, MARKING_ALBEDO, SKY_GRADIENT_RAD, SKY_HORIZON,
+                                     SKY_ZENITH, haze_fraction, lambert, sun_direction)
 
 NOISE_MARGIN_PX = 64  # the noise tile is this much larger than the image; frames use a random offset into it
 NOISE_TILE_SEED = 20240917  # fixed: the tile is part of the camera model, the per-frame offset comes from the rng
@@ -49,24 +50,38 @@ def camera_constants(camera: CameraConfig) -> CameraConstants:
     a, b, c = plane_inverse_depth(up_camera, np.array([-extrinsic.translation_m[2]]), k)[0]
     ground_inv = (v[:, None].astype(float) * b + c) + u[None, :].astype(float) * a
     ground_inv = np.where(ground_inv > 0, ground_inv, 0.0)
-    is_ground = (ground_inv > 0)[..., None]
 
-    uu, vv = np.meshgrid(u, v)
-    rays = pixels_to_rays(np.stack([uu.ravel(), vv.ravel()], axis=-1), k).reshape(h, w, 3)  # z = 1
+    # Ray of each pixel in the ego frame (camera-frame z = 1): its length gives the range to the ground, its
+    # direction the sky's elevation. Images are built one channel at a time from (H, W) planes.
+    ray_x, ray_y, ray_z = ray_grid(k, extrinsic.rotation, (w, h))
     with np.errstate(divide="ignore"):
-        range_m = np.where(ground_inv > 0, np.linalg.norm(rays, axis=-1) / ground_inv, np.inf)
-    rays_ego = rays @ extrinsic.rotation.T
-    elevation = np.arctan2(rays_ego[..., 2], np.hypot(rays_ego[..., 0], rays_ego[..., 1]))
+        range_m = np.where(ground_inv > 0, np.sqrt(ray_x * ray_x + ray_y * ray_y + ray_z * ray_z) / ground_inv, np.inf)
+    sky_t = np.clip(np.arctan2(ray_z, np.hypot(ray_x, ray_y)) / SKY_GRADIENT_RAD, 0.0, 1.0)
     render = camera.render
-    background = np.where(is_ground, ground_rgb(GROUND_ALBEDO, range_m, render), sky_rgb(elevation))
+    haze = haze_fraction(range_m, render)
+    sun = sun_direction(render.sun_azimuth_deg, render.sun_elevation_deg)
+    light = lambert(np.array([0.0, 0.0, 1.0]), sun, render.ambient)
+
+    def ground_image(albedo: np.ndarray, sky_above: bool = False) -> np.ndarray:
+        """As `shading.ground_rgb` (and `sky_rgb` where no ground) per channel, rounded to uint8."""
+        out = np.empty((h, w, 3), np.uint8)
+        for ch in range(3):
+            plane = (1 - haze) * (albedo[ch] * light) + haze * SKY_HORIZON[ch]
+            if sky_above:
+                plane = np.where(ground_inv > 0, plane, (1 - sky_t) * SKY_HORIZON[ch] + sky_t * SKY_ZENITH[ch])
+            out[..., ch] = np.clip(np.round(plane), 0, 255)
+        out.flags.writeable = False
+        return out
 
     sigma = render.noise_sigma_dn
     tile, offset = None, 0
     if sigma > 0:
         offset = int(np.ceil(3 * sigma))
         shape = (h + NOISE_MARGIN_PX, w + NOISE_MARGIN_PX, 3)
-        noise = np.random.default_rng(NOISE_TILE_SEED).normal(offset, sigma, shape)
-        tile = _image(np.clip(noise, 0, 2 * offset))
+        noise = np.random.default_rng(NOISE_TILE_SEED).standard_normal(shape, dtype=np.float32)  # float32: 3x faster
+        noise *= np.float32(sigma)
+        noise += np.float32(offset)
+        tile = _image(np.clip(noise, 0, 2 * offset, out=noise))
     ground_inv32 = ground_inv.astype(np.float32)
     for a in (ground_inv32, u, v):
         a.flags.writeable = False
@@ -74,9 +89,9 @@ def camera_constants(camera: CameraConfig) -> CameraConstants:
         u_px=u,
         v_px=v,
         ground_inverse_depth=ground_inv32,
-        background_rgb=_image(background),
-        asphalt_rgb=_image(ground_rgb(ASPHALT_ALBEDO, range_m, render)),
-        marking_rgb=_image(ground_rgb(MARKING_ALBEDO, range_m, render)),
+        background_rgb=ground_image(GROUND_ALBEDO, sky_above=True),
+        asphalt_rgb=ground_image(ASPHALT_ALBEDO),
+        marking_rgb=ground_image(MARKING_ALBEDO),
         noise_tile=tile,
         noise_offset_dn=offset,
         ground_row0=int(np.argmax(ground_inv32.max(axis=1) > 0)) if (ground_inv32 > 0).any() else h,

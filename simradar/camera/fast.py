@@ -23,75 +23,84 @@ _FLOAT32_MAX = float(np.finfo(np.float32).max)
 
 
 def _ground_pass(out, background, asphalt, marking, road, markings, row0, levels, grain_row0, weight, bias_less_128):
-    """out (H, W, 3) uint8 = background; from row `row0` asphalt where `road`, paint where `markings` (band masks,
-    rows from row0); from row `grain_row0` (>= row0) plus the grain: sat(band + sat(round(levels * weight -
-    bias_less_128)) - 128) (levels (rows, W) uint8, weight and bias (rows, W) float32). `levels` is None-free:
-    with no grain its shape has 0 rows."""
-    height, width = out.shape[0], out.shape[1]
+    """out (H, W * 3) uint8 = background; from row `row0` asphalt where `road`, paint where `markings` (band masks
+    (H - row0, W), rows from row0); from row `grain_row0` (>= row0) plus the grain: sat(colour + sat(round(levels *
+    weight - bias_less_128)) - 128) (levels (rows, W) uint8, weight and bias (rows, W) float32; 0 rows: no grain).
+    All images are (rows, W * 3) views. Rows are sliced first so that the inner loops index from 0 (vectorised)."""
+    height = out.shape[0]
+    width = road.shape[1]
     grain_rows = levels.shape[0]
+    zero, top, half = np.float32(0.0), np.float32(255.0), np.float32(128.0)
     for y in range(height):
-        for x in range(width):
-            if y >= row0 and markings[y - row0, x]:
-                src = marking
-            elif y >= row0 and road[y - row0, x]:
-                src = asphalt
-            else:
-                src = background
-            g = y - grain_row0
-            if 0 <= g < grain_rows:
-                s = np.rint(np.float32(levels[g, x]) * weight[g, x] - bias_less_128[g, x])
-                s = min(max(s, np.float32(0.0)), np.float32(255.0)) - np.float32(128.0)
+        o, b = out[y], background[y]
+        if y < row0:
+            for i in range(3 * width):
+                o[i] = b[i]
+            continue
+        a, m, rm, mm = asphalt[y], marking[y], road[y - row0], markings[y - row0]
+        g = y - grain_row0
+        if 0 <= g < grain_rows:
+            lv, wt, bs = levels[g], weight[g], bias_less_128[g]
+            for x in range(width):
+                s = min(max(np.rint(np.float32(lv[x]) * wt[x] - bs[x]), zero), top) - half
                 for c in range(3):
-                    out[y, x, c] = np.uint8(min(max(np.float32(src[y, x, c]) + s, np.float32(0.0)), np.float32(255.0)))
-            else:
+                    v = m[3 * x + c] if mm[x] else (a[3 * x + c] if rm[x] else b[3 * x + c])
+                    o[3 * x + c] = np.uint8(np.int32(min(max(np.float32(v) + s, zero), top)))
+        else:
+            for x in range(width):
                 for c in range(3):
-                    out[y, x, c] = src[y, x, c]
+                    o[3 * x + c] = m[3 * x + c] if mm[x] else (a[3 * x + c] if rm[x] else b[3 * x + c])
 
 
-def _finish_pass(rgb, inverse_depth, depth, exposure, noise, dy, dx, offset):
+def _finish_pass(rgb, inverse_depth, depth, gain, noise, dy, dx, bias):
     """In place: depth (H, W) float32 = 1 / inverse_depth (0 where that is 0 or the reciprocal overflows); rgb =
-    sat(round(exposure * rgb + noise[dy + y, dx + x] - offset)) (noise uint8; a (0, 0, 3) noise: no noise, the
-    result sat(round(exposure * rgb)) like cv2.convertScaleAbs)."""
-    height, width = rgb.shape[0], rgb.shape[1]
-    gain = np.float32(exposure)
-    bias = np.float32(-offset)
+    sat(round(gain * rgb + noise[dy + y, dx + x] + bias)), rgb (H, W * 3) and noise (rows, cols * 3) uint8 views
+    (noise with 0 rows: none, sat(round(gain * rgb)) like cv2.convertScaleAbs)."""
+    height, width = inverse_depth.shape
+    zero, top, one = np.float32(0.0), np.float32(255.0), np.float32(1.0)
     has_noise = noise.shape[0] > 0
-    one = np.float32(1.0)
     for y in range(height):
+        iv, dp = inverse_depth[y], depth[y]
         for x in range(width):
-            d = one / inverse_depth[y, x] if inverse_depth[y, x] != 0 else np.float32(0.0)
-            depth[y, x] = d if d <= _FLOAT32_MAX else np.float32(0.0)
-            for c in range(3):
-                v = np.float32(rgb[y, x, c]) * gain
-                if has_noise:
-                    v = v + np.float32(noise[dy + y, dx + x, c]) + bias
-                v = np.rint(v)
-                rgb[y, x, c] = np.uint8(min(max(v, np.float32(0.0)), np.float32(255.0)))
+            d = one / iv[x]  # 1 / 0 = inf (error_model numpy), like OpenCV's divide
+            dp[x] = d if d <= _FLOAT32_MAX else zero
+        r = rgb[y]
+        if has_noise:
+            n = noise[dy + y, 3 * dx :]
+            for i in range(3 * width):
+                v = np.rint(np.float32(r[i]) * gain + (np.float32(n[i]) + bias))
+                r[i] = np.uint8(np.int32(min(max(v, zero), top)))
+        else:
+            for i in range(3 * width):
+                r[i] = np.uint8(np.int32(min(max(np.rint(np.float32(r[i]) * gain), zero), top)))
 
 
 if AVAILABLE:
-    _ground_pass = numba.njit(cache=True, nogil=True)(_ground_pass)
-    _finish_pass = numba.njit(cache=True, nogil=True)(_finish_pass)
+    _ground_pass = numba.njit(cache=True, nogil=True, error_model="numpy")(_ground_pass)
+    _finish_pass = numba.njit(cache=True, nogil=True, error_model="numpy")(_finish_pass)
 
-_NO_NOISE = np.zeros((0, 0, 3), np.uint8)
+_NO_NOISE = np.zeros((0, 3), np.uint8)
 _NO_GRAIN_U8 = np.zeros((0, 1), np.uint8)
 _NO_GRAIN_F32 = np.zeros((0, 1), np.float32)
 
 
+def _rows(image: np.ndarray) -> np.ndarray:
+    """(H, W, 3) -> (H, W * 3) view."""
+    return image.reshape(image.shape[0], -1)
+
+
 def ground_pass(out: np.ndarray, background: np.ndarray, asphalt: np.ndarray, marking: np.ndarray, road: np.ndarray,
                 markings: np.ndarray, row0: int, grain) -> None:
-    """See `_ground_pass`; `grain` is (levels, GroundGrain) or None."""
-    if grain is None:
-        _ground_pass(out, background, asphalt, marking, road, markings, row0, _NO_GRAIN_U8, out.shape[0],
-                     _NO_GRAIN_F32, _NO_GRAIN_F32)
-    else:
-        levels, g = grain
-        _ground_pass(out, background, asphalt, marking, road, markings, row0, levels, g.row0, g.weight,
-                     g.bias_less_128)
+    """See `_ground_pass`: images (H, W, 3) uint8, masks (H - row0, W); `grain` is (levels, GroundGrain) or None."""
+    levels, grain_row0, weight, bias = (_NO_GRAIN_U8, out.shape[0], _NO_GRAIN_F32, _NO_GRAIN_F32) if grain is None \
+        else (grain[0], grain[1].row0, grain[1].weight, grain[1].bias_less_128)
+    _ground_pass(_rows(out), _rows(background), _rows(asphalt), _rows(marking), road, markings, int(row0), levels,
+                 int(grain_row0), weight, bias)
 
 
 def finish_pass(rgb: np.ndarray, inverse_depth: np.ndarray, depth: np.ndarray, exposure: float,
                 noise: np.ndarray | None, dy: int, dx: int, offset: int) -> None:
-    """See `_finish_pass`; `noise` None: no sensor noise."""
-    _finish_pass(rgb, inverse_depth, depth, float(exposure), _NO_NOISE if noise is None else noise, int(dy), int(dx),
-                 float(offset))
+    """See `_finish_pass`: rgb (H, W, 3), `noise` the (rows, cols, 3) tile read from (dy, dx) on, less `offset`;
+    None: no sensor noise."""
+    _finish_pass(_rows(rgb), inverse_depth, depth, np.float32(exposure), _NO_NOISE if noise is None else _rows(noise),
+                 int(dy), int(dx), np.float32(-offset))

@@ -35,6 +35,15 @@ def pixels_to_rays(uv_px: np.ndarray, intrinsic: np.ndarray) -> np.ndarray:
     return np.stack([(uv_px[:, 0] - cx) / fx, (uv_px[:, 1] - cy) / fy, np.ones(len(uv_px))], axis=-1)
 
 
+def ray_grid(intrinsic: np.ndarray, rotation: np.ndarray, size_px: tuple[int, int]) -> tuple[np.ndarray, ...]:
+    """x, y, z (each (H, W) float64) of `rotation` @ the camera-frame ray (z = 1) of every pixel centre (u, v):
+    rotation @ K^-1 (u, v, 1) is affine in (u, v), so each component is one broadcast sum (no (H, W, 3) stack)."""
+    width_px, height_px = size_px
+    m = np.asarray(rotation, dtype=float) @ np.linalg.inv(intrinsic)
+    u, v = np.arange(width_px, dtype=float)[None, :], np.arange(height_px, dtype=float)[:, None]
+    return tuple((v * m[i, 1] + m[i, 2]) + u * m[i, 0] for i in range(3))
+
+
 def plane_inverse_depth(normal_camera: np.ndarray, offset_m: np.ndarray, intrinsic: np.ndarray) -> np.ndarray:
     """(F, 3) coefficients (a, b, c) with 1 / z = a u + b v + c on the planes n . p = d (camera frame).
 

@@ -103,8 +103,6 @@ def render_frame(
     rasterise(polygons, colours, values, inverse_depth, rgb, instance, const.u_px, const.v_px)
 
     # 3. Depth, exposure, noise.
-    noise = None if const.noise_tile is None else (
-        const.noise_tile[noise_dy : noise_dy + size[1], noise_dx : noise_dx + size[0]])
     if compiled:
         depth = np.empty_like(inverse_depth)
         fast.finish_pass(rgb, inverse_depth, depth, light.exposure, const.noise_tile, noise_dy, noise_dx,
@@ -112,7 +110,8 @@ def render_frame(
         return CameraFrame(snapshot.timestamp_us, rgb, depth, instance)
     depth = cv2.divide(1.0, inverse_depth)  # 1 / 0 gives inf: sky, set to 0 next
     cv2.threshold(depth, float(np.finfo(np.float32).max), 0.0, cv2.THRESH_TOZERO_INV, dst=depth)
-    if noise is not None:  # one pass: exposure * rgb + noise (the tile's mean is taken off)
+    if const.noise_tile is not None:  # one pass: exposure * rgb + noise (the tile's mean is taken off)
+        noise = const.noise_tile[noise_dy : noise_dy + size[1], noise_dx : noise_dx + size[0]]
         cv2.addWeighted(rgb, light.exposure, noise, 1.0, -float(const.noise_offset_dn), dst=rgb)
     else:
         cv2.convertScaleAbs(rgb, dst=rgb, alpha=light.exposure)

@@ -17,7 +17,7 @@ import cv2
 import numpy as np
 
 from simradar.camera.config import CameraConfig
-from simradar.camera.pinhole import pixels_to_rays
+from simradar.camera.pinhole import ray_grid
 from simradar.world import EgoState
 
 TILE_TEXELS = 2048
@@ -59,14 +59,12 @@ def _tile() -> np.ndarray:
 def ground_grain(camera: CameraConfig, amplitude_dn: float = 14.0, max_range_m: float = 45.0) -> GroundGrain | None:
     """The textured band of `camera`, or None if no ground closer than `max_range_m` is in view."""
     w, h = camera.width_px, camera.height_px
-    uu, vv = np.meshgrid(np.arange(w, dtype=float), np.arange(h, dtype=float))
-    rays_ego = pixels_to_rays(np.stack([uu.ravel(), vv.ravel()], -1), camera.intrinsic) @ camera.extrinsic.rotation.T
-    rays_ego = rays_ego.reshape(h, w, 3)
+    ray_x, ray_y, ray_z = ray_grid(camera.intrinsic, camera.extrinsic.rotation, (w, h))  # ego frame
     centre_m = camera.extrinsic.translation_m
     height_m = centre_m[2]
     with np.errstate(divide="ignore", invalid="ignore"):
-        t = np.where(rays_ego[..., 2] < 0, -height_m / rays_ego[..., 2], np.inf)  # ray parameter to z = 0
-    range_m = t * np.linalg.norm(rays_ego, axis=-1)
+        t = np.where(ray_z < 0, -height_m / ray_z, np.inf)  # ray parameter to z = 0
+    range_m = t * np.sqrt(ray_x * ray_x + ray_y * ray_y + ray_z * ray_z)
     rows = np.flatnonzero((range_m < max_range_m).any(axis=1))
     if len(rows) == 0:
         return None

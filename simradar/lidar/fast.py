@@ -11,7 +11,7 @@ import numpy as np
 
 from simradar.geometry import RigidTransform
 from simradar.lidar.config import LidarConfig
-from simradar.lidar.raycast import Rays, candidate_ranges
+from simradar.lidar.raycast import Rays, candidate_ranges, sweep_yaw_drift_rad
 from simradar.lidar.returns import SQRT3
 from simradar.world import KIND_GROUND, KIND_NO_RETURN
 
@@ -117,11 +117,86 @@ def _finish(origin, direction_ego, cos_yaw, sin_yaw, range_m, box, cos_inc, box_
             points[r, 4] = b
 
 
+def _wrap(angle_rad: float) -> float:
+    return np.pi - (np.pi - angle_rad) % (2 * np.pi)
+
+
+def _candidates(origin, sweep_s, az0, yaw_drift, tilt, elevation, n_fire, centre, velocity, yaw, yaw_rate,
+                size_wlh, max_range_m, k_first, span, b_lo, n_b):
+    """`raycast.candidate_ranges` box by box (the same formulas, in the same order; outputs filled in place)."""
+    step = 2 * np.pi / n_fire
+    o0x, o0y, o1x, o1y, o1z = origin[0, 0], origin[0, 1], origin[-1, 0], origin[-1, 1], origin[-1, 2]
+    path_m = np.sqrt((o0x - o1x) ** 2 + (o0y - o1y) ** 2)
+    for j in range(len(yaw)):
+        k_first[j], span[j], b_lo[j], n_b[j] = 0, 0, 0, 0
+        vx, vy = velocity[j, 0], velocity[j, 1]
+        cx, cy = centre[j, 0] - o1x, centre[j, 1] - o1y
+        motion_m = (np.sqrt(vx * vx + vy * vy) + 1.0) * sweep_s + path_m
+        if np.hypot(cx, cy) - 0.5 * np.hypot(size_wlh[j, 0], size_wlh[j, 1]) - motion_m > max_range_m:
+            continue
+        hl, hw = 0.5 * size_wlh[j, 1], 0.5 * size_wlh[j, 0]
+        c, s = np.cos(yaw[j]), np.sin(yaw[j])
+        centre_az = np.arctan2(cy, cx)
+        lo, hi = np.inf, -np.inf
+        for q in range(4):  # footprint corners at the sweep timestamp (geometry.box_corners' top face)
+            lx = hl if q < 2 else -hl
+            ly = hw if q == 0 or q == 3 else -hw
+            ex, ey = c * lx - s * ly + centre[j, 0], s * lx + c * ly + centre[j, 1]
+            for sx, sy in ((ex - vx * sweep_s - o0x, ey - vy * sweep_s - o0y), (ex - o1x, ey - o1y)):
+                off = _wrap(np.arctan2(sy, sx) - centre_az)
+                lo, hi = min(lo, off), max(hi, off)
+        shift = np.sqrt((vx * sweep_s - (o1x - o0x)) ** 2 + (vy * sweep_s - (o1y - o0y)) ** 2)
+        spin = abs(yaw_rate[j]) * sweep_s * np.sqrt(hl * hl + hw * hw)
+        d_min = np.inf
+        for ox, oy, back_s in ((o0x, o0y, sweep_s), (o1x, o1y, 0.0)):
+            rx, ry = centre[j, 0] - vx * back_s - ox, centre[j, 1] - vy * back_s - oy
+            fx, fy = max(abs(c * rx + s * ry) - hl, 0.0), max(abs(-s * rx + c * ry) - hw, 0.0)
+            d_min = min(d_min, np.hypot(fx, fy))
+        d_min = d_min - 0.5 * shift - spin
+        d_max = np.sqrt(cx * cx + cy * cy) + np.sqrt(hl * hl + hw * hw) + shift + spin
+        margin_az = tilt + yaw_drift + 2 * step + np.arcsin(min(max(spin / max(d_min, 1e-3), 0.0), 1.0))
+        lo, hi = lo - margin_az, hi + margin_az
+        if d_min <= 0.05 or hi - lo >= np.pi:  # the sensor is (nearly) beside or inside: every firing
+            lo, hi = -np.pi, np.pi
+        k_centre = ((az0 - centre_az) % (2 * np.pi)) / step
+        first = int(np.floor(k_centre - hi / step))
+        width = min(int(np.floor((hi - lo) / step)) + 2, n_fire)
+        z_top = centre[j, 2] + 0.5 * size_wlh[j, 2] - o1z
+        z_bot = centre[j, 2] - 0.5 * size_wlh[j, 2] - o1z
+        d_lo = max(d_min, 1e-3)
+        el_hi = np.arctan2(z_top, d_lo if z_top > 0 else d_max)
+        el_lo = np.arctan2(z_bot, d_lo if z_bot < 0 else d_max)
+        margin_el = tilt + 1e-3
+        beam_lo = np.searchsorted(elevation, el_lo - margin_el, side="left")
+        beam_hi = np.searchsorted(elevation, el_hi + margin_el, side="right")
+        beams = max(beam_hi - beam_lo, 0) if d_min <= max_range_m else 0
+        k_first[j], span[j], b_lo[j], n_b[j] = first % n_fire, width if beams > 0 else 0, beam_lo, beams
+
+
 if AVAILABLE:
+    _wrap = numba.njit(cache=True, inline="always")(_wrap)
+    _candidates = numba.njit(cache=True)(_candidates)
     _slab = numba.njit(cache=True, inline="always")(_slab)
     _to_global = numba.njit(cache=True, inline="always")(_to_global)
     _cast = numba.njit(cache=True, fastmath=_FAST)(_cast)
     _finish = numba.njit(cache=True, fastmath=_FAST)(_finish)
+
+
+def compiled_candidate_ranges(rays: Rays, boxes, max_range_m: float) -> tuple[np.ndarray, ...]:
+    """`raycast.candidate_ranges` compiled: (first firing, firings, first beam, beams) per box, int64."""
+    n = len(boxes)
+    out = tuple(np.zeros(n, np.int64) for _ in range(4))
+    if n == 0:
+        return out
+    _candidates(np.ascontiguousarray(rays.origin_global_m), float(rays.time_before_end_s[0]),
+                float(rays.azimuth_global_rad[0]), sweep_yaw_drift_rad(rays), float(rays.tilt_rad),
+                np.ascontiguousarray(rays.elevation_rad, dtype=np.float64), rays.shape[0],
+                np.ascontiguousarray(boxes.center_global_m, dtype=np.float64),
+                np.ascontiguousarray(boxes.velocity_global_mps, dtype=np.float64),
+                np.ascontiguousarray(boxes.yaw_global_rad, dtype=np.float64),
+                np.ascontiguousarray(boxes.yaw_rate_radps, dtype=np.float64),
+                np.ascontiguousarray(boxes.size_wlh_m, dtype=np.float64), float(max_range_m), *out)
+    return out
 
 
 def trace(rays: Rays, sb, lidar: LidarConfig, noise: np.ndarray, speckle: np.ndarray,
@@ -131,8 +206,7 @@ def trace(rays: Rays, sb, lidar: LidarConfig, noise: np.ndarray, speckle: np.nda
     n = n_fire * n_beam
     boxes = sb.boxes
     range_m, box, cos_inc = np.full(n, np.inf), np.full(n, -1, np.int64), np.zeros(n)
-    k_first, span, b_lo, n_b = (np.ascontiguousarray(a, dtype=np.int64)
-                                for a in candidate_ranges(rays, boxes, lidar.max_range_m))
+    k_first, span, b_lo, n_b = compiled_candidate_ranges(rays, boxes, lidar.max_range_m)
     direction_ego = np.ascontiguousarray(rays.direction_ego)
     _cast(rays.origin_global_m, direction_ego, rays.cos_yaw, rays.sin_yaw, rays.time_before_end_s,
           boxes.center_global_m, boxes.velocity_global_mps, boxes.yaw_global_rad, boxes.yaw_rate_radps,

@@ -99,6 +99,13 @@ def candidate_ranges(rays: Rays, boxes: Boxes, max_range_m: float) -> tuple[np.n
     return out
 
 
+def sweep_yaw_drift_rad(rays: Rays) -> float:
+    """Largest gap between a firing's global azimuth and the ego-fixed spin (the ego's yaw change over the sweep)."""
+    n_fire = rays.shape[0]
+    az0, step = rays.azimuth_global_rad[0], 2 * np.pi / n_fire
+    return float(np.abs(_wrap(rays.azimuth_global_rad - (az0 - step * np.arange(n_fire)))).max())
+
+
 def _block_ranges(rays: Rays, center_m: np.ndarray, size_wlh_m: np.ndarray, yaw_rad: np.ndarray,
                   velocity_mps: np.ndarray, yaw_rate_radps: np.ndarray, max_range_m: float) -> tuple[np.ndarray, ...]:
     """`candidate_ranges` of boxes given as arrays (global frame)."""
@@ -126,7 +133,7 @@ def _block_ranges(rays: Rays, center_m: np.ndarray, size_wlh_m: np.ndarray, yaw_
     d_min = np.minimum(*dists) - 0.5 * shift - spin
     d_max = np.linalg.norm(centre, axis=1) + np.linalg.norm(half_lw, axis=1) + shift + spin
     az0 = rays.azimuth_global_rad[0]
-    yaw_drift = float(np.abs(_wrap(rays.azimuth_global_rad - (az0 - step * np.arange(n_fire)))).max())
+    yaw_drift = sweep_yaw_drift_rad(rays)
     margin_az = rays.tilt_rad + yaw_drift + 2 * step + np.arcsin(np.clip(spin / np.maximum(d_min, 1e-3), 0, 1))
     lo = offset.min(axis=1) - margin_az
     hi = offset.max(axis=1) + margin_az

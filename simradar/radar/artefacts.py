@@ -8,6 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from simradar.radar import detection
 from simradar.radar.config import RadarConfig
 
 
@@ -53,21 +54,43 @@ class Clutter:
     rcs_dbsm: np.ndarray  # (K,)
 
 
+def resolution_cells(radar: RadarConfig) -> np.ndarray:
+    """(Z,) range x azimuth resolution cells of each field-of-view zone: max range / range resolution times the zone's
+    full width / azimuth resolution (the ARS 408-21 data sheet values of the rig)."""
+    return np.array([(z.max_range_m / z.range_resolution_m) * (2.0 * z.half_angle_deg / z.azimuth_resolution_deg)
+                     for z in radar.fov_zones])
+
+
+def false_alarm_rate_per_sweep(radar: RadarConfig) -> float:
+    """Mean false alarms per sweep: the rig's override, else a CFAR detector's Pfa in every range-azimuth cell."""
+    if radar.clutter_rate_per_sweep is not None:
+        return float(radar.clutter_rate_per_sweep)
+    return float(radar.false_alarm_probability * resolution_cells(radar).sum())
+
+
 def clutter(radar: RadarConfig, rng: np.random.Generator) -> Clutter:
-    """A Poisson number of false alarms, weak and static-looking, spread uniformly over the range-azimuth cells of the
-    scans: a CFAR detector has the same false-alarm probability in every cell, and cells are polar (range bins x
-    azimuth bins), so false alarms are uniform in range and azimuth, zone by zone in proportion to its cell count."""
-    k = int(rng.poisson(radar.clutter_rate_per_sweep))
+    """A Poisson number of false alarms (`false_alarm_rate_per_sweep`), static-looking, spread uniformly over the
+    range-azimuth cells of the scans: a CFAR detector has the same false-alarm probability in every cell, and cells
+    are polar (range bins x azimuth bins), so false alarms are uniform in range and azimuth, zone by zone in
+    proportion to its cell count. A false alarm is noise above the threshold: with noise power 1 the threshold is
+    T = -ln(Pfa) (the Swerling I form of `detection.detection_probability`), the excess of exponential noise above it
+    is Exp(1), so its power is T + Exp(1) and its apparent SNR (power - 1) sits just above the threshold; the sensor
+    reports the RCS that gives that SNR at its range and beam gain (`detection.snr_db` solved for the RCS). A rig
+    `clutter_rcs_mean_dbsm` replaces that by normal RCS (mean, `clutter_rcs_std_db`)."""
+    k = int(rng.poisson(false_alarm_rate_per_sweep(radar)))
     half = np.radians([z.half_angle_deg for z in radar.fov_zones])
     rmax = np.array([z.max_range_m for z in radar.fov_zones])
-    cells = (rmax / [z.range_resolution_m for z in radar.fov_zones]) * (
-        2.0 * half / np.radians([z.azimuth_resolution_deg for z in radar.fov_zones]))
+    cells = resolution_cells(radar)
     zone = rng.choice(len(cells), size=k, p=cells / cells.sum())
     r = rng.uniform(radar.min_range_m, rmax[zone], k)
     az = rng.uniform(-1.0, 1.0, k) * half[zone]
     pos = np.column_stack([r * np.cos(az), r * np.sin(az), np.zeros(k)])
     v = rng.normal(0.0, radar.clutter_velocity_std_mps, k)
-    rcs = rng.normal(radar.clutter_rcs_mean_dbsm, radar.clutter_rcs_std_db, k)
+    if radar.clutter_rcs_mean_dbsm is not None:
+        rcs = rng.normal(radar.clutter_rcs_mean_dbsm, radar.clutter_rcs_std_db, k)
+    else:
+        snr = 10.0 * np.log10(-np.log(radar.false_alarm_probability) + rng.exponential(1.0, k) - 1.0)
+        rcs = snr - detection.snr_db(np.zeros(k), r, detection.beam_gain_db(r, az, radar), radar)
     return Clutter(pos, v, rcs)
 
 

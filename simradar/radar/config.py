@@ -70,7 +70,8 @@ class RadarConfig(StrictModel):
     max_points_per_vehicle: int = pydantic.Field(6, gt=0)
     max_points_per_scenery: int = pydantic.Field(4, gt=0)
     max_points_per_building: int = pydantic.Field(30, gt=0)  # scenery of category 'static.building' (facades)
-    # Facades are rough (windows, frames, doors: small corner reflectors at every aspect): a weaker aspect loss.
+    # Facades and kerbs are rough (windows, frames, doors; a kerb's chipped edge and stone joints): a weaker aspect
+    # loss (model.ROUGH_CATEGORIES).
     building_aspect_exponent: float = pydantic.Field(0.5, ge=0)
     scatterer_rcs_spread_db: float = pydantic.Field(3.0, ge=0)  # per-point, per-sweep log-normal RCS spread
     face_aspect_exponent: float = pydantic.Field(2.5, ge=0)  # face points lose 10*k*log10|cos(incidence)| dB
@@ -80,6 +81,7 @@ class RadarConfig(StrictModel):
     # Occlusion and under-body returns.
     underbody_probability: Probability = 0.3  # a hidden vehicle point comes back under the blocker
     underbody_loss_db: float = pydantic.Field(8.0, ge=0)
+    vehicle_ground_clearance_m: float = pydantic.Field(0.2, ge=0)  # rays this low pass under a vehicle's body
 
     # Measurement noise (1 sigma) and quantisation of the ARS 408 cluster list.
     range_noise_m: float = pydantic.Field(0.1, ge=0)
@@ -91,10 +93,12 @@ class RadarConfig(StrictModel):
     rcs_resolution_dbsm: float = pydantic.Field(0.5, gt=0)
     rcs_limits_dbsm: tuple[float, float] = (-64.0, 63.5)
 
-    # Clutter (kind 2): a Poisson count per sweep of weak returns without a modelled body: CFAR false alarms and the
-    # small static scatterers of a street (kerbs, drains, railings, vegetation); static-looking.
-    clutter_rate_per_sweep: float = pydantic.Field(100.0, ge=0)  # calibrated (docs/SIM_TO_REAL.md)
-    clutter_rcs_mean_dbsm: float = 3.94  # calibrated (docs/SIM_TO_REAL.md)
+    # Clutter (kind 2): CFAR false alarms, returns without a body. None (the default) derives them from the detector:
+    # a Poisson count with mean false_alarm_probability x the range-azimuth cells of all zones
+    # (artefacts.false_alarm_rate_per_sweep), each at the threshold power -ln(Pfa) plus the Exp(1) excess of noise
+    # above it, its RCS from the radar equation at its range (artefacts.clutter). Numbers override both (trials).
+    clutter_rate_per_sweep: float | None = pydantic.Field(None, ge=0)
+    clutter_rcs_mean_dbsm: float | None = None
     clutter_rcs_std_db: float = pydantic.Field(4.0, ge=0)
     clutter_velocity_std_mps: float = pydantic.Field(0.1, ge=0)  # of its apparent ego-compensated radial velocity
 

@@ -1,7 +1,7 @@
 """The analytic ARS 408-21 style radar: one `WorldSnapshot` in, one `RadarSweep` (pcd fields + exact truth) out.
 
 Steps (global frame unless named): 1. sensor pose and velocity from the ego and the mount; 2. scatterers on
-vehicles and scenery (building facades get their own point budget; scenery boxes that cannot reach a FOV zone or
+vehicles and scenery (building facades get their own point budget, facades and kerbs a weak aspect loss; scenery boxes that cannot reach a FOV zone or
 its side lobes are culled first); 3. FOV zones and side lobes in the radar frame; 4. BEV line of sight: hidden
 vehicle points may return under the blocker (kind 4), hidden scenery is dropped; 5. exact Doppler; 6. radar
 equation with the two-ray ground multipath factor + Swerling I; 7. multipath ghosts of vehicle detections mirrored
@@ -22,6 +22,9 @@ from simradar.world import KIND_CLUTTER, KIND_GHOST, KIND_SCENERY, KIND_UNDERBOD
 
 MOVING_SPEED_MPS = 0.2  # a body faster than this in the world is `moving`
 BUILDING_CATEGORY = "static.building"  # scenery whose facades get `max_points_per_building` points
+# Rough extended surfaces scatter diffusely (windows, frames and doors of a facade; the chipped edge and stone joints
+# of a kerb seen at grazing incidence): their face points take the weak `building_aspect_exponent`.
+ROUGH_CATEGORIES = frozenset({BUILDING_CATEGORY, "static.kerb"})
 
 radial_velocity_mps = doppler.radial_velocity_mps
 
@@ -102,11 +105,13 @@ def _surface_points(
                                     max_points_per_box=radar.max_points_per_vehicle,
                                     face_aspect_exponent=radar.face_aspect_exponent, **common)
     reach = np.flatnonzero(_within_zones(snapshot.scenery, global_to_radar, radar))
-    building = np.array([snapshot.scenery.category[i] == BUILDING_CATEGORY for i in reach], dtype=bool)
+    category = [snapshot.scenery.category[i] for i in reach]
+    building = np.array([c == BUILDING_CATEGORY for c in category], dtype=bool)
+    rough = np.array([c in ROUGH_CATEGORIES for c in category], dtype=bool)
     sce = scatterers.box_scatterers(
         snapshot.scenery.take(reach), point_spacing_m=radar.scenery_point_spacing_m,
         max_points_per_box=np.where(building, radar.max_points_per_building, radar.max_points_per_scenery),
-        face_aspect_exponent=np.where(building, radar.building_aspect_exponent, radar.face_aspect_exponent), **common)
+        face_aspect_exponent=np.where(rough, radar.building_aspect_exponent, radar.face_aspect_exponent), **common)
     body = np.r_[veh.box_index, reach[sce.box_index] + n_veh].astype(int)
     pos = np.concatenate([veh.position_global_m, sce.position_global_m])
     kind = np.r_[np.full(len(veh), KIND_VEHICLE), np.full(len(sce), KIND_SCENERY)].astype(np.uint8)
@@ -161,7 +166,8 @@ def simulate_sweep(snapshot: WorldSnapshot, radar: RadarConfig, rng: np.random.G
 
     # 4. line of sight; under-body returns of hidden vehicle points.
     own = np.where(pts.kind == KIND_VEHICLE, pts.body, -1)
-    hidden = visibility.hidden_by_vehicles(pts.position_global_m, own, s_pos, snapshot.vehicles)
+    hidden = visibility.hidden_by_vehicles(pts.position_global_m, own, s_pos, snapshot.vehicles,
+                                          radar.vehicle_ground_clearance_m)
     underbody = hidden & (pts.kind == KIND_VEHICLE) & (rng.random(len(hidden)) < radar.underbody_probability)
     kind = np.where(underbody, KIND_UNDERBODY, pts.kind).astype(np.uint8)
     rcs = np.where(underbody, pts.rcs_dbsm - radar.underbody_loss_db, pts.rcs_dbsm)

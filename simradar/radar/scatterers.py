@@ -4,7 +4,8 @@ A box's footprint (bottom face, global BEV) has four edges; an edge faces the se
 outer side. Corners next to a facing edge are strong (dihedral) points; faces get points spaced by
 max(point spacing, range x azimuth cell), so objects get fewer points with range. Each box keeps at most
 ceil(visible perimeter / spacing) points, capped per class: posts and signs give one point, cars a few.
-Guardrails (long and continuous) give face points only, so segment joints do not double up.
+Line targets (guardrails, kerbs, railings, fences: long and continuous, built of segments) give face points only, so
+segment joints do not double up as corners.
 The box's RCS is shared among its points; face points lose RCS away from normal incidence.
 """
 from __future__ import annotations
@@ -16,6 +17,7 @@ import numpy as np
 from simradar.world import Boxes
 
 GUARDRAIL_CATEGORY = "static.guardrail"
+LINE_CATEGORIES = frozenset({GUARDRAIL_CATEGORY, "static.kerb", "static.railing", "static.fence"})
 
 
 @dataclass(frozen=True)
@@ -81,7 +83,7 @@ def box_scatterers(
     spacing = np.maximum(point_spacing_m, rng_centre * azimuth_cell_rad)  # (B,)
 
     # Corners next to a facing edge (edge k ends at corner k+1, edge k-1 ends at corner k).
-    linear = np.array([c == GUARDRAIL_CATEGORY for c in boxes.category], dtype=bool)
+    linear = np.array([c in LINE_CATEGORIES for c in boxes.category], dtype=bool)
     corner_ok = (facing | np.roll(facing, 1, axis=1)) & ~linear[:, None]
     cb, ck = np.nonzero(corner_ok)
     corner_xy = start[cb, ck]

@@ -2,8 +2,9 @@
 vehicle's roof.
 
 The ray is straight in 3D: where it crosses a blocker's footprint (entry and exit along the BEV segment) its height
-is interpolated between the sensor and the point; the point is hidden if the ray is below the blocker's top at
-either crossing. So a building facade point 4 m up is seen over a parked car, a car behind a car is not.
+is interpolated between the sensor and the point; the point is hidden if the ray inside the footprint meets the
+blocker's body, between its ground clearance and its top. So a building facade point 4 m up is seen over a parked
+car, a car behind a car is not, and a kerb edge a few cm above the road is seen through the gap under a parked car.
 Vehicles are the only blockers (guardrails, posts and signs are too low or thin to shadow a 77 GHz beam here).
 A point's own body never blocks it: its points sit on the faces that face the sensor.
 """
@@ -25,8 +26,10 @@ def hidden_by_vehicles(
     own_vehicle_index: np.ndarray,
     sensor_position_global_m: np.ndarray,
     vehicles: Boxes,
+    ground_clearance_m: float = 0.0,
 ) -> np.ndarray:
-    """(M,) bool: the BEV segment sensor -> point crosses the footprint of a vehicle other than its own.
+    """(M,) bool: the ray sensor -> point passes through the body of a vehicle other than its own (its BEV segment
+    crosses the footprint, at heights that meet [ground_clearance_m, roof]).
 
     `own_vehicle_index` (M,) is the point's vehicle index into `vehicles`, or -1 for points not on a vehicle.
     """
@@ -64,8 +67,9 @@ def hidden_by_vehicles(
     z_p = np.asarray(points_global_m, dtype=float)[pm, 2]
     top = vehicles.center_global_m[pv, 2] + 0.5 * vehicles.size_wlh_m[pv, 2]
     any_cross = crosses.any(axis=1)
-    ray_low = np.minimum(z_s + np.where(any_cross, t_in, 0.0) * (z_p - z_s),
-                         z_s + np.where(any_cross, t_out, 0.0) * (z_p - z_s))
+    z_in = z_s + np.where(any_cross, t_in, 0.0) * (z_p - z_s)
+    z_out = z_s + np.where(any_cross, t_out, 0.0) * (z_p - z_s)
+    bottom = vehicles.center_global_m[pv, 2] - 0.5 * vehicles.size_wlh_m[pv, 2] + ground_clearance_m
     hidden = np.zeros(m, dtype=bool)
-    hidden[pm[any_cross & (ray_low < top)]] = True
+    hidden[pm[any_cross & (np.minimum(z_in, z_out) < top) & (np.maximum(z_in, z_out) > bottom)]] = True
     return hidden

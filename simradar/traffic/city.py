@@ -1,4 +1,6 @@
-"""Kerbside city scenery of the urban street: building fronts, street lights, signs, signal poles, Jersey barriers.
+"""Kerbside city scenery of the urban street: building fronts, street lights, signs, signal poles, Jersey barriers,
+and the street furniture that gives a city radar most of its static returns: kerb stones, trees, bins, hydrants,
+bollards and guard railings at the corners.
 
 Everything stands on the sidewalks (between the kerb and the building line) or, for barriers, on the parking
 strip of the kerb stretches that `plan_kerbs` marks as closed; parked vehicles fill the other stretches
@@ -23,6 +25,13 @@ SIGN_SIZE_WH_M, SIGN_BOTTOM_M = (0.75, 0.75), 2.1
 SIGNAL_HEAD_WLH_M = (0.35, 0.30, 1.0)  # width across the street, depth along it, height
 BARRIER_WIDTH_M, BARRIER_HEIGHT_M, BARRIER_GAP_M = 0.6, 0.81, 0.1  # a concrete Jersey (New Jersey) barrier
 KERB_INSET_M = 0.6  # street lights, signs and signal poles stand this far behind the kerb
+KERB_RGB, TREE_RGB, BIN_RGB, HYDRANT_RGB, BOLLARD_RGB, RAILING_RGB = (
+    (168, 166, 160), (88, 66, 46), (44, 72, 52), (176, 30, 28), (64, 64, 68), (110, 114, 120))
+KERB_WIDTH_M, KERB_HEIGHT_M, KERB_JOINT_M = 0.3, 0.15, 0.05  # granite kerb stones, 15 cm above the road
+TREE_TRUNK_WH_M, TREE_INSET_M = (0.3, 3.0), 1.2  # trunk up to the crown; tree pits 1.2 m behind the kerb
+BIN_WLH_M, HYDRANT_WLH_M, BOLLARD_WLH_M = (0.6, 0.6, 1.0), (0.35, 0.35, 0.75), (0.2, 0.2, 0.9)
+RAILING_WIDTH_M, RAILING_HEIGHT_M = 0.05, 1.0
+FURNITURE_INSET_M, BOLLARD_PITCH_M = 0.4, 1.5  # bins, hydrants, bollards and railings stand 0.4 m behind the kerb
 
 
 @dataclass(frozen=True)
@@ -135,9 +144,80 @@ def _signals(street: Street, cfg: CitySceneryConfig, x_lo_m: float, x_hi_m: floa
                    SIGNAL_RGB, cfg.signal_rcs_dbsm)]
 
 
+def _kerb_ranges(street: Street, x_lo_m: float, x_hi_m: float) -> list[tuple[float, float]]:
+    """x ranges of the main street's kerbs in [x_lo, x_hi]: everywhere except across the cross streets' mouths."""
+    ranges, x = [], x_lo_m
+    for xc in street.intersections_x_m:
+        if xc - street.cross_half_width_m > x:
+            ranges.append((x, min(xc - street.cross_half_width_m, x_hi_m)))
+        x = max(x, xc + street.cross_half_width_m)
+    if x < x_hi_m:
+        ranges.append((x, x_hi_m))
+    return [(a, b) for a, b in ranges if b - a > 1.0]
+
+
+def _kerbs(street: Street, cfg: CitySceneryConfig, x_lo_m: float, x_hi_m: float) -> Boxes:
+    """Kerb stones along both kerb lines as `kerb_segment_m` boxes, on the sidewalk side of the kerb line."""
+    centres, lengths = [], []
+    for side in (1, -1):
+        y = street.kerb_y_m(side) + side * KERB_WIDTH_M / 2
+        for a, b in _kerb_ranges(street, x_lo_m, x_hi_m):
+            edges = np.linspace(a, b, max(int(np.ceil((b - a) / cfg.kerb_segment_m)), 1) + 1)
+            centres += [[(u + v) / 2, y, KERB_HEIGHT_M / 2] for u, v in zip(edges[:-1], edges[1:])]
+            lengths += list(np.diff(edges) - KERB_JOINT_M)
+    n = len(centres)
+    sizes = np.column_stack([np.full(n, KERB_WIDTH_M), lengths, np.full(n, KERB_HEIGHT_M)]) if n else np.zeros((0, 3))
+    return _boxes("kerb", "static.kerb", centres, sizes, np.zeros(n), KERB_RGB, cfg.kerb_rcs_dbsm)
+
+
+def _posts_along(stretches, spacing_m: float, inset_m: float, size_wlh, street: Street, rng, prefix: str,
+                 category: str, rgb, rcs: float) -> Boxes:
+    """One small upright object every `spacing_m` along each kerb stretch, `inset_m` behind the kerb."""
+    spots = _along(stretches, spacing_m, rng)
+    h = size_wlh[2]
+    centres = [[x, street.kerb_y_m(s) + s * inset_m, h / 2] for s, x in spots]
+    return _boxes(prefix, category, centres, np.tile(size_wlh, (len(spots), 1)), np.zeros(len(spots)), rgb, rcs)
+
+
+def _corners(street: Street, cfg: CitySceneryConfig, x_lo_m: float, x_hi_m: float) -> list[Boxes]:
+    """At every street corner beyond the crosswalk: a guard railing along the kerb, then a row of bollards."""
+    railings, bollards = [], []
+    start = street.cross_half_width_m + street.crosswalk_width_m + 1.5  # past the signal pole
+    for xc in (x for x in street.intersections_x_m if x_lo_m <= x <= x_hi_m):
+        for dx in (-1.0, 1.0):
+            for side in (1, -1):
+                y = street.kerb_y_m(side) + side * FURNITURE_INSET_M
+                if cfg.railing_length_m > 0:
+                    railings.append([xc + dx * (start + cfg.railing_length_m / 2), y, RAILING_HEIGHT_M / 2])
+                first = start + cfg.railing_length_m + 1.0
+                bollards += [[xc + dx * (first + i * BOLLARD_PITCH_M), y, BOLLARD_WLH_M[2] / 2]
+                             for i in range(cfg.bollards_per_corner)]
+    n_r, n_b = len(railings), len(bollards)
+    return [_boxes("railing", "static.railing", railings,
+                   np.tile((RAILING_WIDTH_M, cfg.railing_length_m, RAILING_HEIGHT_M), (n_r, 1)), np.zeros(n_r),
+                   RAILING_RGB, cfg.railing_rcs_dbsm),
+            _boxes("bollard", "static.bollard", bollards, np.tile(BOLLARD_WLH_M, (n_b, 1)), np.zeros(n_b),
+                   BOLLARD_RGB, cfg.bollard_rcs_dbsm)]
+
+
+def _furniture(street: Street, cfg: CitySceneryConfig, stretches, rng: np.random.Generator, x_lo_m: float,
+               x_hi_m: float) -> list[Boxes]:
+    """Kerb stones, street trees, bins, hydrants, and railings and bollards at the corners."""
+    w, h = TREE_TRUNK_WH_M
+    return [_kerbs(street, cfg, x_lo_m, x_hi_m),
+            _posts_along(stretches, cfg.tree_spacing_m, TREE_INSET_M, (w, w, h), street, rng, "tree", "static.tree",
+                         TREE_RGB, cfg.tree_rcs_dbsm),
+            _posts_along(stretches, cfg.bin_spacing_m, FURNITURE_INSET_M, BIN_WLH_M, street, rng, "bin", "static.bin",
+                         BIN_RGB, cfg.bin_rcs_dbsm),
+            _posts_along(stretches, cfg.hydrant_spacing_m, FURNITURE_INSET_M, HYDRANT_WLH_M, street, rng, "hydrant",
+                         "static.hydrant", HYDRANT_RGB, cfg.hydrant_rcs_dbsm),
+            *_corners(street, cfg, x_lo_m, x_hi_m)]
+
+
 def city_scenery(street: Street, cfg: CitySceneryConfig, stretches: tuple[KerbStretch, ...],
                  rng: np.random.Generator, x_lo_m: float, x_hi_m: float) -> tuple[Boxes, tuple[np.ndarray, ...]]:
     """All static city boxes in [x_lo, x_hi] (ids unique per kind) and the building facade lines (global frame)."""
     buildings, walls = _buildings(street, cfg, rng, x_lo_m, x_hi_m)
     return Boxes.concatenate([buildings, *_kerbside(street, cfg, stretches, rng),
-                              *_signals(street, cfg, x_lo_m, x_hi_m)]), walls
+                              *_signals(street, cfg, x_lo_m, x_hi_m),
+                              *_furniture(street, cfg, stretches, rng, x_lo_m, x_hi_m)]), walls

@@ -163,6 +163,19 @@ class CitySceneryConfig(StrictModel):
     barrier_share: float = pydantic.Field(0.15, ge=0, le=1)  # share of kerb blocks lined with Jersey barriers
     barrier_length_m: float = pydantic.Field(3.8, gt=0)
     barrier_rcs_dbsm: float = 8.0
+    # Street furniture (city.py: sizes there). RCS at 77 GHz, normal incidence, whole object.
+    kerb_segment_m: float = pydantic.Field(10.0, gt=0)  # kerb stones as boxes of this length (0.15 m high)
+    kerb_rcs_dbsm: float = 5.0  # per segment: the kerb edge, a long low line target seen at grazing incidence
+    tree_spacing_m: float = pydantic.Field(15.0, gt=0)  # street trees (trunks) in tree pits along each kerb
+    tree_rcs_dbsm: float = 3.0
+    bin_spacing_m: float = pydantic.Field(40.0, gt=0)  # metal litter bins
+    bin_rcs_dbsm: float = 5.0
+    hydrant_spacing_m: float = pydantic.Field(90.0, gt=0)
+    hydrant_rcs_dbsm: float = 3.0
+    bollards_per_corner: int = pydantic.Field(3, ge=0)  # steel bollards along the kerb at every street corner
+    bollard_rcs_dbsm: float = 2.0
+    railing_length_m: float = pydantic.Field(6.0, ge=0)  # pedestrian guard railing along the kerb at every corner
+    railing_rcs_dbsm: float = 10.0
 
     @pydantic.model_validator(mode="after")
     def _ranges(self) -> "CitySceneryConfig":

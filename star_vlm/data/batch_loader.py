@@ -40,7 +40,9 @@ class AnnotationIndex:
     tokens: list[str]
     instance_tokens: list[str]
     categories: list[str]
-    sample_rows: dict[str, np.ndarray]  # sample token -> int64 rows of its annotations, sorted by token
+    sample_row: dict[str, int]  # sample token -> s
+    sample_start: np.ndarray  # (S + 1,) int64: sample s's annotations are by_sample[sample_start[s]:sample_start[s+1]]
+    by_sample: np.ndarray  # (T,) int64 rows ordered by sample, then by token (the reference loader's order)
     center_global_m: np.ndarray  # (T, 3)
     size_wlh_m: np.ndarray  # (T, 3)
     rotation_global: np.ndarray  # (T, 3, 3)
@@ -64,15 +66,24 @@ def _floats(rows: list, key: str, width: int) -> np.ndarray:
     return np.fromiter(flat, dtype=float, count=width * len(rows)).reshape(-1, width)
 
 
+def _lookup(table: dict, rows: list, key: str, missing: int | None = None) -> np.ndarray:
+    """(T,) int64 table[row[key]] of every row (missing: the value of an absent key; None: KeyError)."""
+    values = map(operator.itemgetter(key), rows)
+    found = map(table.__getitem__, values) if missing is None else map(table.get, values, itertools.repeat(missing))
+    return np.fromiter(found, dtype=np.int64, count=len(rows))
+
+
 def annotation_index(nusc: NuScenes) -> AnnotationIndex:
     rows = nusc.sample_annotation
-    tokens = [r["token"] for r in rows]
-    row = {t: i for i, t in enumerate(tokens)}
+    tokens = list(map(operator.itemgetter("token"), rows))
+    row = dict(zip(tokens, range(len(tokens))))
     center = _floats(rows, "translation", 3)
-    sample_time_s = {s["token"]: 1e-6 * s["timestamp"] for s in nusc.sample}
-    time_s = np.array([sample_time_s[r["sample_token"]] for r in rows], dtype=float)
-    prev = np.array([row.get(r["prev"], -1) for r in rows], dtype=np.int64)
-    nxt = np.array([row.get(r["next"], -1) for r in rows], dtype=np.int64)
+    sample_row = dict(zip(map(operator.itemgetter("token"), nusc.sample), range(len(nusc.sample))))
+    sample_time_s = 1e-6 * np.fromiter(map(operator.itemgetter("timestamp"), nusc.sample), dtype=float,
+                                       count=len(nusc.sample))
+    owner = _lookup(sample_row, rows, "sample_token")
+    time_s = sample_time_s[owner]
+    prev, nxt = _lookup(row, rows, "prev", -1), _lookup(row, rows, "next", -1)
     here = np.arange(len(rows))
     first, last = np.where(prev >= 0, prev, here), np.where(nxt >= 0, nxt, here)
     time_diff_s = time_s[last] - time_s[first]
@@ -89,13 +100,13 @@ def annotation_index(nusc: NuScenes) -> AnnotationIndex:
     except KeyError as exc:
         raise StarVLMError(f"{nusc.dataroot}/{nusc.version}/attribute.json: no record with token {exc} (referred "
                            f"to by a sample_annotation)") from None
-    by_sample: dict[str, list[int]] = {s["token"]: [] for s in nusc.sample}
-    for i in sorted(here.tolist(), key=tokens.__getitem__):  # one sort by token, not one per sample and batch
-        by_sample[rows[i]["sample_token"]].append(i)
+    by_token = np.array(sorted(range(len(tokens)), key=tokens.__getitem__), dtype=np.int64)
+    by_sample = by_token[np.argsort(owner[by_token], kind="stable")]  # by sample, by token within one
     index = AnnotationIndex(
-        row=row, tokens=tokens, instance_tokens=[r["instance_token"] for r in rows],
-        categories=[r["category_name"] for r in rows],
-        sample_rows={t: np.array(r, dtype=np.int64) for t, r in by_sample.items()}, center_global_m=center,
+        row=row, tokens=tokens, instance_tokens=list(map(operator.itemgetter("instance_token"), rows)),
+        categories=list(map(operator.itemgetter("category_name"), rows)), sample_row=sample_row,
+        sample_start=np.concatenate([[0], np.cumsum(np.bincount(owner, minlength=len(sample_row)))]).astype(np.int64),
+        by_sample=by_sample, center_global_m=center,
         size_wlh_m=_floats(rows, "size", 3), rotation_global=rotation_matrices(_floats(rows, "rotation", 4)),
         velocity_global_mps=velocity, attribute_motion=np.array([code_of[k] for k in keys], dtype=np.int8),
     )
@@ -276,7 +287,7 @@ def load_batch(nusc: NuScenes, pairs: list[tuple[dict, dict]], cfg: BenchConfig,
                                                                       cfg.ego.source, can_files)
             if not _intrinsic_ok(nusc, cam, intrinsic_ok):
                 raise _Reject
-            rows = index.sample_rows[sample["token"]]  # the devkit's sample["anns"], sorted by token
+            ann_sample = index.sample_row[sample["token"]]  # its rows: the devkit's sample["anns"]
         except (_Reject, KeyError):
             rejected.append((scene, sample))
             continue
@@ -286,7 +297,7 @@ def load_batch(nusc: NuScenes, pairs: list[tuple[dict, dict]], cfg: BenchConfig,
         for i, (sd, blob, layout) in enumerate(chain):
             sweeps.append((b, i, sd["token"], calib(sd["calibrated_sensor_token"]), pose(sd["ego_pose_token"])))
             blobs.append((blob, layout))
-        anns.append(rows[wanted[rows]])
+        anns.append(ann_sample)
         if walked is not None:  # loader.temporal_tokens: the oldest frame repeated at a scene start ("repeat")
             walked.chains[cam["token"]] = ((frames[-1]["token"],) * (k - len(frames))
                                            + tuple(f["token"] for f in frames[::-1]))
@@ -306,7 +317,8 @@ def load_batch(nusc: NuScenes, pairs: list[tuple[dict, dict]], cfg: BenchConfig,
     elif not kf:
         batch = batch_from_records([])
     else:
-        batch = _assemble(nusc, kf, sweeps, decoded, anns, index, list(pose_tokens), list(calib_tokens))
+        batch = _assemble(nusc, kf, sweeps, decoded, _annotation_rows(index, anns, wanted), index,
+                          list(pose_tokens), list(calib_tokens))
     return batch, sorted(skipped, key=lambda s: order[s.sample_token])
 
 
@@ -365,6 +377,16 @@ def _decode(blobs: list, radar_filter: str) -> tuple[tuple[np.ndarray, np.ndarra
     return (points[keep], pcd_row[keep], sweep[keep]), bad
 
 
+def _annotation_rows(index: AnnotationIndex, samples: list[int], wanted: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(rows, owner keyframe) of the wanted annotations of each keyframe's sample, by keyframe, then by token."""
+    start, stop = index.sample_start[samples], index.sample_start[np.asarray(samples, dtype=np.int64) + 1]
+    owner = np.repeat(np.arange(len(samples), dtype=np.int64), stop - start)
+    rows = index.by_sample[np.arange(len(owner)) - np.repeat(np.cumsum(stop - start) - (stop - start) - start,
+                                                             stop - start)]
+    keep = wanted[rows]
+    return rows[keep], owner[keep]
+
+
 def _invert_rigid(m: np.ndarray) -> np.ndarray:
     out = np.zeros_like(m)
     rot_t = m[:, :3, :3].transpose(0, 2, 1)
@@ -397,7 +419,7 @@ def _assemble(nusc, kf, sweeps, decoded, anns, index, pose_list, calib_list) -> 
     global_from_radar = pose_m[sweep_pose] @ calib_m[sweep_calib]
     sweep_kf = np.array(sweep_kf, dtype=np.int64)
     points, pcd_row, point_sweep = decoded
-    rows = np.concatenate(anns)
+    rows, ann_keyframe = anns
     return KeyframeBatch(
         sample_tokens=tuple(s["token"] for s in samples),
         camera_tokens=tuple(c["token"] for c in cams),
@@ -414,7 +436,7 @@ def _assemble(nusc, kf, sweeps, decoded, anns, index, pose_list, calib_list) -> 
         camera_from_radar=(camera_from_global[sweep_kf] @ global_from_radar).reshape(-1, 4, 4),
         points=points, pcd_row=pcd_row.astype(np.int64), point_sweep=point_sweep.astype(np.int64),
         ann_tokens=tuple(map(index.tokens.__getitem__, rows.tolist())),
-        ann_keyframe=np.repeat(np.arange(len(anns)), [len(rs) for rs in anns]).astype(np.int64),
+        ann_keyframe=ann_keyframe,
         ann_center_global_m=index.center_global_m[rows], ann_size_wlh_m=index.size_wlh_m[rows],
         ann_rotation_global=index.rotation_global[rows], ann_velocity_global_mps=index.velocity_global_mps[rows],
         ann_attribute_motion=index.attribute_motion[rows],

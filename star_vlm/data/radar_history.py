@@ -1,6 +1,7 @@
 """Earlier radar sweeps of each keyframe's radar sweep (its devkit `prev` chain) in the global frame: the evidence
-the `lidar_surface` filter (star_vlm.filters) uses to confirm that a static-looking radar point is a persistent surface, not a one-sweep false
-alarm. Per sweep only the table walk and one pcd read are Python; the transforms are one vectorised pass.
+the `lidar_surface` filter (star_vlm.filters) uses to confirm that a static-looking radar point is a persistent
+surface, not a one-sweep false alarm. Per sweep only the table walk and one pcd read are Python; the transforms are
+one vectorised pass. Points are read with the devkit's default state filter, as the pipeline's default.
 """
 from __future__ import annotations
 

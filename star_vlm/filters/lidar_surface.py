@@ -91,15 +91,16 @@ def camera_height_m(lidar: LidarBatch, xyz_camera_m: np.ndarray, up_camera: np.n
     return out
 
 
-def occluded_from_camera(inputs: FilterInputs, lidar_xy: np.ndarray, lidar_height_m: np.ndarray,
+def occluded_from_camera(inputs: FilterInputs, rows: np.ndarray, lidar_xy: np.ndarray, lidar_height_m: np.ndarray,
                          camera_height: np.ndarray, low_m: np.ndarray, high_m: np.ndarray,
                          p: LidarSurfaceParams) -> np.ndarray:
-    """(N,) bool: a lidar point within shadow_tube_m (ground plane) of the camera's ray to the radar point, nearer
-    than its distance - shadow_margin_m, lies in the height band the camera looks through to see the point's lidar
-    surface (its heights low_m .. high_m, +- shadow_band_m): it hides at least part of that surface."""
-    n, tube = len(inputs), p.shadow_tube_m
-    cam_xy = np.column_stack([inputs.keyframe * KEYFRAME_SHIFT_M, np.zeros(n)])
-    point_xy = ground_plane_xy(inputs.camera_xyz_m, inputs.keyframe, inputs.batch.camera_from_global)
+    """(len(rows),) bool for the radar points `rows`: a lidar point within shadow_tube_m (ground plane) of the
+    camera's ray to the radar point, nearer than its distance - shadow_margin_m, lies in the height band the camera
+    looks through to see the point's lidar surface (its heights low_m .. high_m, +- shadow_band_m): it hides at
+    least part of that surface."""
+    n, tube, keyframe = len(rows), p.shadow_tube_m, inputs.keyframe[rows]
+    cam_xy = np.column_stack([keyframe * KEYFRAME_SHIFT_M, np.zeros(n)])
+    point_xy = ground_plane_xy(inputs.camera_xyz_m[rows], keyframe, inputs.batch.camera_from_global)
     length = np.linalg.norm(point_xy - cam_xy, axis=1)
     steps = np.floor(np.clip(length - p.shadow_margin_m, 0.0, p.shadow_reach_m) / tube).astype(np.int64)
     owner = np.repeat(np.arange(n), steps)
@@ -112,9 +113,9 @@ def occluded_from_camera(inputs: FilterInputs, lidar_xy: np.ndarray, lidar_heigh
     sample, hit = _ball_pairs(cKDTree(lidar_xy, balanced_tree=False, compact_nodes=False), samples, tube)
     q = owner[sample]
     fraction = along[sample] / length[q]
-    h_cam = camera_height[inputs.keyframe[q]]
-    lo = h_cam + (low_m[q] - h_cam) * fraction - p.shadow_band_m
-    hi = h_cam + (high_m[q] - h_cam) * fraction + p.shadow_band_m
+    h_cam = camera_height[keyframe[q]]
+    lo = h_cam + (low_m[rows][q] - h_cam) * fraction - p.shadow_band_m
+    hi = h_cam + (high_m[rows][q] - h_cam) * fraction + p.shadow_band_m
     blocks = (lidar_height_m[hit] >= lo) & (lidar_height_m[hit] <= hi)
     out[q[blocks]] = True
     return out
@@ -138,23 +139,24 @@ def strict_doppler_keep(inputs: FilterInputs, p: LidarSurfaceParams) -> np.ndarr
     return keep
 
 
-def persistent(inputs: FilterInputs, p: LidarSurfaceParams) -> np.ndarray:
-    """(N,) bool: moving-looking, or a static-looking detection within the persistence radius (global x-y) in at
-    least min_persistent_sweeps of the history_sweeps earlier radar sweeps of its keyframe."""
+def persistent(inputs: FilterInputs, rows: np.ndarray, p: LidarSurfaceParams) -> np.ndarray:
+    """(len(rows),) bool for the radar points `rows`: moving-looking, or a static-looking detection within the
+    persistence radius (global x-y) in at least min_persistent_sweeps of the history_sweeps earlier radar sweeps of
+    its keyframe."""
     tol = p.doppler.velocity_tolerance_mps
-    static = np.abs(inputs.radial_velocity_comp_mps) <= tol
+    static = np.abs(inputs.radial_velocity_comp_mps[rows]) <= tol
     if p.min_persistent_sweeps == 0:
-        return np.ones(len(inputs), dtype=bool)
+        return np.ones(len(rows), dtype=bool)
     history = inputs.earlier_radar(p.history_sweeps)
     still = np.abs(history.radial_velocity_comp_mps) <= tol
     side_by_side = lambda xy, k: np.column_stack([xy[:, 0] + k * KEYFRAME_SHIFT_M, xy[:, 1]])  # noqa: E731
     tree = cKDTree(side_by_side(history.xy_global_m[still], history.keyframe[still]), balanced_tree=False,
                    compact_nodes=False)
-    radius = p.persistence_radius_m + p.persistence_radius_per_m * inputs.range_m
-    point, hit = _ball_pairs(tree, side_by_side(inputs.global_xyz_m[:, :2], inputs.keyframe), radius)
-    sweeps = history.sweep[still][hit]
-    pairs = np.unique(point * (int(history.sweep.max(initial=0)) + 1) + sweeps)  # one vote per earlier sweep
-    votes = np.bincount(pairs // (int(history.sweep.max(initial=0)) + 1), minlength=len(inputs))
+    radius = p.persistence_radius_m + p.persistence_radius_per_m * inputs.range_m[rows]
+    point, hit = _ball_pairs(tree, side_by_side(inputs.global_xyz_m[rows, :2], inputs.keyframe[rows]), radius)
+    base = int(history.sweep.max(initial=0)) + 1
+    pairs = np.unique(point * base + history.sweep[still][hit])  # one vote per earlier sweep
+    votes = np.bincount(pairs // base, minlength=len(rows))
     return ~static | (votes >= p.min_persistent_sweeps)
 
 
@@ -178,12 +180,15 @@ def lidar_surface_keep(inputs: FilterInputs, p: LidarSurfaceParams) -> np.ndarra
     if p.visible_fraction > 0:
         visible = camera_visible(lidar, solid, batch.image_size_px, p, len(batch))
         keep &= np.bincount(owner, weights=visible[idx[hit]], minlength=n) >= p.visible_fraction * count
+    keep &= strict_doppler_keep(inputs, p) & boxes_keep(inputs, p.boxes)
+    rows = np.flatnonzero(keep)  # the costlier tests on the survivors only
+    keep[rows[~persistent(inputs, rows, p)]] = False
     if p.line_of_sight:
         height = lidar.height_ego_m[idx[hit]]
         low, high = np.full(n, np.inf), np.full(n, -np.inf)
         np.minimum.at(low, owner, height)
         np.maximum.at(high, owner, height)
         h_cam = camera_height_m(lidar, xyz, batch.camera_from_global[:, :3, 2], len(batch))
-        keep &= ~occluded_from_camera(inputs, xy[idx], lidar.height_ego_m[idx], h_cam, low, high, p)
-    keep &= strict_doppler_keep(inputs, p) & boxes_keep(inputs, p.boxes) & persistent(inputs, p)
+        rows = np.flatnonzero(keep)
+        keep[rows[occluded_from_camera(inputs, rows, xy[idx], lidar.height_ego_m[idx], h_cam, low, high, p)]] = False
     return keep

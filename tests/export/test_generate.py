@@ -25,6 +25,10 @@ SMALL = ["--scenes", "2", "--seconds", "1.0", "--seed", "11", "--no-progress",
          "--set", "rig.camera.cx_px=163.2534", "--set", "rig.camera.cy_px=98.3014"]
 
 
+# Pixel positions computed from the tables (6-decimal poses) agree with the writer's to well under this (px).
+PIXEL_SLACK = 0.02
+
+
 def _generate(out: Path, *extra: str) -> int:
     return main(["generate", "--config", str(DEFAULT_CONFIG), "--out", str(out), *SMALL, *extra])
 
@@ -83,16 +87,23 @@ def test_visible_truth_of_static_points_against_the_written_depth_map(nusc, sim_
         intrinsic = np.array(nusc.get("calibrated_sensor", cam["calibrated_sensor_token"])["camera_intrinsic"])
         uv = view_points(p, intrinsic, normalize=True)[:2]
         depth_png = cv2.imread(str(sim_dataset / layout.depth_truth_path("CAM_FRONT", cam["filename"])), cv2.IMREAD_UNCHANGED)
-        col, row = np.floor(uv + 0.5).astype(int)
-        inside = (p[2] > 0.05) & (col >= 0) & (col < 1600) & (row >= 0) & (row < 900)
-        surface = np.zeros(len(col))
-        surface[inside] = depth_png[row[inside], col[inside]] / 256.0
         # 1/512 m is the PNG quantisation; stay clear of the tolerance edge by 1 cm.
         margin = tol[0] + tol[1] * p[2]
-        clear_front = inside & ((surface == 0) | (p[2] <= surface + margin - 0.01))
-        clear_behind = inside & (surface > 0) & (p[2] > surface + margin + 0.01)
+        # The tables hold poses to 6 decimals, so this chain places a point to about 0.01 px of where the writer
+        # did: a point that near a pixel edge may be in either pixel, and is clear only if it is clear in both.
+        fronts, behinds, insides = [], [], []
+        for du, dv in [(-PIXEL_SLACK, -PIXEL_SLACK), (-PIXEL_SLACK, PIXEL_SLACK), (PIXEL_SLACK, -PIXEL_SLACK),
+                       (PIXEL_SLACK, PIXEL_SLACK)]:
+            col, row = np.floor(uv + np.array([[0.5 + du], [0.5 + dv]])).astype(int)
+            inside = (p[2] > 0.05) & (col >= 0) & (col < 1600) & (row >= 0) & (row < 900)
+            surface = np.zeros(len(col))
+            surface[inside] = depth_png[row[inside], col[inside]] / 256.0
+            fronts.append(inside & ((surface == 0) | (p[2] <= surface + margin - 0.01)))
+            behinds.append(inside & (surface > 0) & (p[2] > surface + margin + 0.01))
+            insides.append(inside)
+        clear_front, clear_behind = np.logical_and.reduce(fronts), np.logical_and.reduce(behinds)
         vis = truth["visible"][static]
-        assert vis[clear_front].all() and not vis[clear_behind].any() and not vis[~inside].any()
+        assert vis[clear_front].all() and not vis[clear_behind].any() and not vis[~np.logical_or.reduce(insides)].any()
         checked += int(clear_front.sum() + clear_behind.sum())
     assert checked > 100
 

@@ -16,6 +16,7 @@ from nuscenes.utils.data_classes import LidarPointCloud  # noqa: E402
 from nuscenes.utils.geometry_utils import points_in_box  # noqa: E402
 from pyquaternion import Quaternion  # noqa: E402
 
+import export_checks  # noqa: E402
 from simradar.cli import main  # noqa: E402
 from simradar.config import DEFAULT_CONFIG  # noqa: E402
 from simradar.export import layout  # noqa: E402
@@ -146,3 +147,68 @@ def test_lidar_off_writes_nothing_lidar(tmp_path):
     cameras = {r["timestamp"] for r in json.loads((root / "v1.0-sim" / "sample_data.json").read_text())
                if r["is_key_frame"] and r["fileformat"] == "jpg"}
     assert {s["timestamp"] for s in samples} == cameras  # without a lidar the samples follow the camera
+
+
+@pytest.mark.parametrize("before", [0, 2])
+def test_keyframes_and_previous_lidar_sweeps_chain_and_load_in_the_devkit(tmp_path, before):
+    """Only each keyframe sweep and the `before` sweeps ahead of it are written, every one 50 ms (one revolution)
+    after the previous sweep of its group; the chains link the written rows and the devkit reads every sweep."""
+    root = tmp_path / "kp"
+    assert main(["generate", "--config", str(DEFAULT_CONFIG), "--out", str(root), *SMALL,
+                 "--set", "export.lidar_sweeps=keyframes_and_previous",
+                 "--set", f"export.lidar_sweeps_before_keyframe={before}"]) == 0
+    export_checks.check_schema(root)
+    export_checks.check_chains(root)
+    nusc = NuScenes(version="v1.0-sim", dataroot=str(root), verbose=False)
+    lidar = sorted((r for r in nusc.sample_data if r["channel"] == "LIDAR_TOP"), key=lambda r: r["timestamp"])
+    keys = [r for r in lidar if r["is_key_frame"]]
+    assert [r["timestamp"] for r in keys] == sorted(s["timestamp"] for s in nusc.sample)
+    # 1 s at 2 Hz: 2 keyframes; before each, `before` sweeps (fewer only where the scene's first sweep comes sooner).
+    first_us = lidar[0]["timestamp"]
+    expected = {k["timestamp"] - 50_000 * i for k in keys for i in range(before + 1)}
+    assert {r["timestamp"] for r in lidar} == {t for t in expected if t >= first_us}
+    assert len(lidar) == len({t for t in expected if t >= first_us})
+    for r in lidar:
+        cloud = LidarPointCloud.from_file(str(root / r["filename"]))
+        assert cloud.points.shape[0] == 4 and cloud.points.shape[1] % 32 == 0
+        assert not r["is_key_frame"] or r["filename"].startswith("samples/")
+    sample = nusc.sample[0]
+    assert sample["data"]["LIDAR_TOP"] == keys[0]["token"]
+    points, _, _ = nusc.explorer.map_pointcloud_to_image(sample["data"]["LIDAR_TOP"], sample["data"]["CAM_FRONT"])
+    assert points.shape[1] > 100
+
+
+def test_progress_counts_every_camera_frame_radar_sweep_and_lidar_sweep(tmp_path, monkeypatch):
+    """The bar's total is the plan's events (lidar sweeps included) and generation advances it to exactly that."""
+    import simradar.generate as gen
+    from simradar.config import load_sim_config
+
+    bars = []
+
+    class Bar:
+        def __init__(self, total, **kwargs):
+            self.total, self.n = total, 0
+            bars.append(self)
+
+        def __enter__(self):
+            return self
+
+        def __exit__(self, *exc):
+            return False
+
+        def update(self, n):
+            self.n += n
+
+        def set_description(self, text):
+            pass
+
+    monkeypatch.setattr(gen, "tqdm", Bar)
+    config = load_sim_config(DEFAULT_CONFIG, ["scenes=1", "scene_seconds=1.0", "rig.camera.width_px=320",
+                                              "rig.camera.height_px=180", "rig.camera.fx_px=253.2834",
+                                              "rig.camera.fy_px=253.2834", "rig.camera.cx_px=163.2534",
+                                              "rig.camera.cy_px=98.3014"])
+    gen.generate(config, tmp_path / "p", show_progress=False)
+    plan = gen.scene_plan(config, 0)
+    lidar_sweeps = len(plan.lidar_timestamps_us)
+    assert lidar_sweeps > 0
+    assert bars[0].total == bars[0].n == len(plan.camera_timestamps_us) + len(plan.radar_timestamps_us) + lidar_sweeps

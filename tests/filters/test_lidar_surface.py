@@ -36,8 +36,9 @@ HISTORY = history(
 
 
 def keep(**overrides) -> list[bool]:
+    """The filter on the scene, persistence on (3 earlier sweeps) unless overridden."""
     src = inputs(batch(2, [CAR]), POINTS, LIDAR, HISTORY)
-    return lidar_surface_keep(src, LidarSurfaceParams(**overrides)).tolist()
+    return lidar_surface_keep(src, LidarSurfaceParams(**({"min_persistent_sweeps": 3} | overrides))).tolist()
 
 
 def test_hand_scene_answer():
@@ -52,10 +53,12 @@ def test_each_rule_decides_its_point():
     # E has static detections in 2 earlier sweeps (sweep 4 counted once, the moving one not at all)
     assert keep(min_persistent_sweeps=2) == [True, False, False, True, False, True, True]
     assert keep(min_persistent_sweeps=0) == [True, False, False, True, False, True, True]
+    # without a surface requirement B (free space, seen before) is kept
+    assert keep(min_surface_points=0)[1] is True
     # B's radius at 30 m: 0.4 + 0.2 x 30 capped at 5 m reaches the wall 4.5 m away
     assert keep(bev_radius_per_m=0.2, bev_radius_max_m=5.0)[1] is True
     assert keep(bev_radius_per_m=0.2, bev_radius_max_m=4.0)[1] is False
-    # C's persistence radius at 40 m is 0.5 + 0.01 x 40 = 0.9 m: its detections 0.2 m away count; with 0.1 m they do not
+    # C's persistence radius at 40 m is 0.3 + 0.01 x 40 = 0.7 m: its detections 0.2 m away count; with 0.1 m they do not
     assert keep(line_of_sight=False, persistence_radius_m=0.1, persistence_radius_per_m=0.0)[2] is False
 
 

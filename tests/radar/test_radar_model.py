@@ -44,11 +44,11 @@ def test_highway_realism():
     sweeps = [_run(s) for s in range(10)]
     counts = np.array([len(s) for s in sweeps])
     kinds = np.concatenate([s.kind for s in sweeps])
-    # the calibrated clutter (100 weak static returns per sweep, docs/SIM_TO_REAL.md) fills the 125-cluster cap
     assert 35 <= counts.mean() and counts.max() <= 125
-    assert np.mean(np.isin(kinds, [1, 2])) > 0.6  # most returns are static: scenery and weak unmodelled scatterers
-    assert np.mean(kinds == 1) > 0.2 and np.mean(kinds == 0) > 0.05
-    assert all(np.mean(kinds == k) > 0 for k in range(5))
+    assert np.mean(kinds == 1) > 0.5  # most returns are static scenery (guardrails, posts)
+    assert np.mean(kinds == 0) > 0.05
+    # every kind but clutter: false alarms are Pfa x cells = 0.006 per sweep (test_radar_street.py)
+    assert all(np.mean(kinds == k) > 0 for k in (0, 1, 3, 4)) and np.mean(kinds == 2) < 0.01
     ranges = np.concatenate([np.hypot(s.fields["x"], s.fields["y"]) for s in sweeps])
     assert 25 <= ranges.mean() <= 60
 

@@ -10,7 +10,8 @@ from simradar.traffic.simulation import TrafficSimulation
 from typedyaml import ConfigError, load_yaml, validate
 
 CONFIGS = Path(__file__).resolve().parents[2] / "configs" / "sim"
-CITY = {"static.building", "static.barrier", "static.pole", "static.sign", "static.post"}
+CITY = {"static.building", "static.barrier", "static.pole", "static.sign", "static.post", "static.kerb", "static.tree",
+        "static.bin", "static.hydrant", "static.bollard", "static.railing"}
 
 
 def _urban(name: str = "urban.yaml", **updates) -> TrafficConfig:
@@ -108,7 +109,7 @@ def test_kerb_parking_and_city_scenery(urban_scene):
     assert np.all(y[~on_right] - half_w[~on_right] >= left_kerb_g - u.parking_width_m - 1e-6)
     assert {"vehicle.car", "vehicle.truck"} <= set(np.array(snap.vehicles.category)[parked])
     cats = np.array(snap.scenery.category)
-    assert set(cats) == CITY and len(cats) < 400
+    assert set(cats) == CITY and len(cats) < 600
     buildings = snap.scenery.take(cats == "static.building")
     near_face = np.abs(buildings.center_global_m[:, 1]) - buildings.size_wlh_m[:, 0] / 2
     kerb = np.where(buildings.center_global_m[:, 1] < 0, -right_kerb_g, left_kerb_g)
