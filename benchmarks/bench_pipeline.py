@@ -50,15 +50,18 @@ from star_vlm.data.tables import open_nuscenes
 from star_vlm.pipeline_run import run_pipeline
 
 
-def best_of(repeats: int, fns: dict) -> dict[str, float]:
-    """Smallest wall time of `repeats` calls of each function, the calls interleaved round-robin."""
-    times: dict[str, list[float]] = {name: [] for name in fns}
+def best_of(repeats: int, fns: dict) -> tuple[dict[str, float], dict[str, float]]:
+    """Smallest wall time and smallest CPU time (this process) of `repeats` calls of each function, the calls
+    interleaved round-robin. Both sides are single-threaded: on a shared machine the CPU time is the steadier one."""
+    wall: dict[str, list[float]] = {name: [] for name in fns}
+    cpu: dict[str, list[float]] = {name: [] for name in fns}
     for _ in range(repeats):
         for name, fn in fns.items():
-            start = time.perf_counter()
+            start, start_cpu = time.perf_counter(), time.process_time()
             fn()
-            times[name].append(time.perf_counter() - start)
-    return {name: min(t) for name, t in times.items()}
+            wall[name].append(time.perf_counter() - start)
+            cpu[name].append(time.process_time() - start_cpu)
+    return {name: min(t) for name, t in wall.items()}, {name: min(t) for name, t in cpu.items()}
 
 
 def bench_command(root: Path, version: str, config: Path, limit: int, workers: int,
@@ -111,7 +114,8 @@ def main(argv: list[str] | None = None) -> int:
         def pipeline():
             run_pipeline(root, args.version, cfg, nusc=nusc, pairs=pairs, index=index)
 
-        t = best_of(args.repeats, {"devkit": devkit, "pipeline": pipeline})
+        load_ratio = os.getloadavg()[0]
+        t, cpu = best_of(args.repeats, {"devkit": devkit, "pipeline": pipeline})
         n_used = len(run_pipeline(root, args.version, cfg, nusc=nusc, pairs=pairs, index=index))
         total = len(nusc.sample)
         del nusc
@@ -131,6 +135,12 @@ def main(argv: list[str] | None = None) -> int:
         "devkit_keyframes_per_s": args.slice / t["devkit"],
         "pipeline_keyframes_per_s": args.slice / t["pipeline"],
         "pipeline_ratio_vs_devkit": t["devkit"] / t["pipeline"], "goal_ratio": 20.0,
+        "cpu_us_per_keyframe": {"devkit": 1e6 * cpu["devkit"] / args.slice,
+                                "pipeline": 1e6 * cpu["pipeline"] / args.slice},
+        "pipeline_cpu_ratio_vs_devkit": cpu["devkit"] / cpu["pipeline"],
+        # the annotation index is pipeline-only work done once per dataroot: its share of every keyframe
+        "pipeline_ratio_vs_devkit_index_amortised": t["devkit"] / (t["pipeline"] + index_s * args.slice / total),
+        "load_average_1min_ratio": {"before": load_ratio, "after": os.getloadavg()[0]},
         "bench_command": {"workers": args.workers, "seconds": {str(args.slice): round(t1, 2),
                                                                str(2 * args.slice): round(t2, 2)},
                           "fixed_s": round(fixed_s, 2), "per_keyframe_ms": round(1e3 * per_keyframe_s, 2),

@@ -124,7 +124,7 @@ def _batch_run(nusc: NuScenes, pairs: list, cfg: BenchConfig, index: AnnotationI
     frames = _camera_frames(nusc, sorted({t for chain in chains for t in chain}), sample_data)
     sweep_bounds = np.searchsorted(batch.sweep_keyframe, np.arange(len(batch) + 1))
     ann_rows = list(map(index.row.__getitem__, batch.ann_tokens))
-    root = nusc.dataroot
+    prefix = os.path.join(nusc.dataroot, "")  # prefix + a (relative) table file name = os.path.join(root, name)
     metas = []
     for b, (sample_token, cam_token) in enumerate(zip(batch.sample_tokens, batch.camera_tokens)):
         scene = scene_of[sample_token]
@@ -132,7 +132,7 @@ def _batch_run(nusc: NuScenes, pairs: list, cfg: BenchConfig, index: AnnotationI
         metas.append(KeyframeMeta(
             scene_token=scene["token"], scene_name=scene["name"], sample_token=sample_token, camera=frames[cam_token],
             frames=tuple(frames[t] for t in chains[b]), sweep_tokens=sweeps,
-            sweep_paths=tuple(os.path.join(root, sample_data(t)["filename"]) for t in sweeps),
+            sweep_paths=tuple(prefix + sample_data(t)["filename"] for t in sweeps),
             instance_tokens=tuple(map(index.instance_tokens.__getitem__,
                                       ann_rows[anno.offsets[b]:anno.offsets[b + 1]]))))
     return PipelineRun(dataroot, version, cfg, batch, radar, anno, ego_labels_batch(batch), tuple(metas),
@@ -149,7 +149,8 @@ def _camera_frames(nusc: NuScenes, tokens: list[str], sample_data) -> dict[str, 
                                          np.array([p["rotation"] for p in poses], dtype=float).reshape(-1, 4))
     ego_from_camera = transform_matrices(np.array([c["translation"] for c in calibs], dtype=float).reshape(-1, 3),
                                          np.array([c["rotation"] for c in calibs], dtype=float).reshape(-1, 4))
-    return {t: CameraFrame(t, os.path.join(nusc.dataroot, sd["filename"]), int(sd["timestamp"]), int(sd["width"]),
+    prefix = os.path.join(nusc.dataroot, "")
+    return {t: CameraFrame(t, prefix + sd["filename"], int(sd["timestamp"]), int(sd["width"]),
                            int(sd["height"]), np.asarray(c["camera_intrinsic"], dtype=float), ego_from_camera[i],
                            global_from_ego[i])
             for i, (t, sd, c) in enumerate(zip(tokens, sds, calibs))}

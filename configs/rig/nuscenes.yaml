@@ -87,13 +87,15 @@ radar:
   child_margin_db: 10.0
   interference_cells: 1.6
   ghost_invalid_probability: 0.1
-  ambiguity_snr_db: 12.0
+  # The four SNR-referred fits below were made at reference_snr_db 5.0; the reference rose by 13.7 dB, so they are
+  # moved with it (+13.7 dB; scales x 10^(13.7/20) = 4.84) to give the same codes for the same target and range.
+  ambiguity_snr_db: 25.7
   position_rms_floor_m: 0.65
-  range_rms_snr_scale: 2.0
+  range_rms_snr_scale: 9.7
   azimuth_rms_floor_deg: 0.8
-  azimuth_rms_snr_scale: 1.0
+  azimuth_rms_snr_scale: 4.84
   velocity_rms_floor_mps: 0.29
-  velocity_rms_snr_scale_mps: 1.0
+  velocity_rms_snr_scale_mps: 4.84
   lateral_velocity_rms_code: 3
 
 # Velodyne HDL-32E as nuScenes LIDAR_TOP (see simradar/lidar/config.py for each parameter's meaning and unit).

@@ -26,30 +26,36 @@ def _ground_pass(out, background, asphalt, marking, road, markings, row0, levels
     """out (H, W * 3) uint8 = background; from row `row0` asphalt where `road`, paint where `markings` (band masks
     (H - row0, W), rows from row0); from row `grain_row0` (>= row0) plus the grain: sat(colour + sat(round(levels *
     weight - bias_less_128)) - 128) (levels (rows, W) uint8, weight and bias (rows, W) float32; 0 rows: no grain).
-    All images are (rows, W * 3) views. Rows are sliced first so that the inner loops index from 0 (vectorised)."""
+    All images are (rows, W * 3) views. Rows are sliced first and flat loops kept apart from the masked ones, so
+    that the compiler vectorises them."""
     height = out.shape[0]
     width = road.shape[1]
     grain_rows = levels.shape[0]
     zero, top, half = np.float32(0.0), np.float32(255.0), np.float32(128.0)
+    s3 = np.empty(3 * width, np.float32)  # the grain of one row, per channel
     for y in range(height):
         o, b = out[y], background[y]
+        for i in range(3 * width):
+            o[i] = b[i]
         if y < row0:
-            for i in range(3 * width):
-                o[i] = b[i]
             continue
         a, m, rm, mm = asphalt[y], marking[y], road[y - row0], markings[y - row0]
+        for x in range(width):
+            if mm[x]:
+                for c in range(3):
+                    o[3 * x + c] = m[3 * x + c]
+            elif rm[x]:
+                for c in range(3):
+                    o[3 * x + c] = a[3 * x + c]
         g = y - grain_row0
         if 0 <= g < grain_rows:
             lv, wt, bs = levels[g], weight[g], bias_less_128[g]
             for x in range(width):
                 s = min(max(np.rint(np.float32(lv[x]) * wt[x] - bs[x]), zero), top) - half
                 for c in range(3):
-                    v = m[3 * x + c] if mm[x] else (a[3 * x + c] if rm[x] else b[3 * x + c])
-                    o[3 * x + c] = np.uint8(np.int32(min(max(np.float32(v) + s, zero), top)))
-        else:
-            for x in range(width):
-                for c in range(3):
-                    o[3 * x + c] = m[3 * x + c] if mm[x] else (a[3 * x + c] if rm[x] else b[3 * x + c])
+                    s3[3 * x + c] = s
+            for i in range(3 * width):
+                o[i] = np.uint8(np.int32(min(max(np.float32(o[i]) + s3[i], zero), top)))
 
 
 def _finish_pass(rgb, inverse_depth, depth, gain, noise, dy, dx, bias):

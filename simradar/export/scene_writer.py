@@ -200,7 +200,7 @@ class SceneWriter:
         filename = self._sample_data(lidar.channel, index, is_key, int(plan.lidar_sample[index]), snapshot.ego, "pcd",
                                      0, 0, ts, extension="pcd.bin")
         write_bytes_atomic(self.root / filename, encode_pcd_bin(sweep.points))
-        hit = np.unique(sweep.body[sweep.body >= 0])
+        hit = np.flatnonzero(np.bincount(sweep.body[sweep.body >= 0], minlength=len(sweep.body_ids)))  # sorted ids
         lut = np.zeros(len(sweep.body_ids) + 1, dtype=np.uint16)  # body index (-1 last) -> 1-based row of ids
         lut[hit] = np.arange(1, len(hit) + 1)
         arrays = lidar_truth_arrays(sweep, lut[sweep.body], np.array([sweep.body_ids[i] for i in hit], dtype=str))

@@ -11,7 +11,7 @@ import numpy as np
 
 from simradar.geometry import RigidTransform
 from simradar.lidar.config import LidarConfig
-from simradar.lidar.raycast import Rays, candidate_ranges, sweep_yaw_drift_rad
+from simradar.lidar.raycast import Rays, sweep_yaw_drift_rad
 from simradar.lidar.returns import SQRT3
 from simradar.world import KIND_GROUND, KIND_NO_RETURN
 

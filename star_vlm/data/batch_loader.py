@@ -122,7 +122,7 @@ class Files:
         self.listing: dict[str, set[str]] = {}
 
     def exists(self, filename: str) -> bool:
-        folder, name = os.path.split(filename)
+        folder, _, name = filename.rpartition("/")  # nuScenes file names: relative, "/"-separated
         names = self.listing.get(folder)
         if names is None:
             try:
@@ -235,6 +235,7 @@ def load_batch(nusc: NuScenes, pairs: list[tuple[dict, dict]], cfg: BenchConfig,
         return batch_from_records(records), skipped
     index = annotation_index(nusc) if index is None else index
     files, headers, root = _files or Files(nusc.dataroot), {}, nusc.dataroot
+    prefix = os.path.join(root, "")  # prefix + a (relative) table file name = os.path.join(root, name)
     cam_ch, radar_ch, k, stride = cfg.projection.camera_channel, cfg.radar.channel, cfg.frames.count, cfg.frames.stride
     wanted = index.category_mask(tuple(cfg.anno.category_prefixes))
     kf, skipped, rejected = [], [], []
@@ -275,7 +276,7 @@ def load_batch(nusc: NuScenes, pairs: list[tuple[dict, dict]], cfg: BenchConfig,
             chain, token = [], data[radar_ch]
             while token and len(chain) < cfg.radar.sweeps:
                 sd = nusc.get("sample_data", token)
-                path = os.path.join(root, sd["filename"])
+                path = prefix + sd["filename"]
                 try:
                     with open(path, "rb") as fh:
                         blob = fh.read()

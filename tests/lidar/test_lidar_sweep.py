@@ -144,3 +144,27 @@ def test_the_ray_cull_keeps_every_hit_of_a_brute_force_cast():
     assert (brute_box >= 0).sum() > 1000
     np.testing.assert_array_equal(culled.box.reshape(-1), brute_box)
     np.testing.assert_array_equal(culled.range_m.reshape(-1), brute.range_m)
+
+
+def test_compiled_ray_cull_gives_the_numpy_blocks():
+    import dataclasses
+
+    from simradar.lidar import fast, raycast
+    from simradar.lidar.model import sweep_rays
+
+    if not fast.AVAILABLE:
+        pytest.skip("numba not installed")
+    rng = np.random.default_rng(9)
+    rows = [dict(id=f"b{i}", center=(rng.uniform(-140, 140), rng.uniform(-140, 140), rng.uniform(0.3, 6.0)),
+                 size=(rng.uniform(0.2, 3), rng.uniform(0.5, 30), rng.uniform(0.4, 12)), yaw=rng.uniform(-3, 3),
+                 velocity=(rng.uniform(-30, 30), rng.uniform(-30, 30), 0.0)) for i in range(300)]
+    rows.append(dict(id="close", center=(1.5, 0.8, 1.0), size=(1.0, 2.0, 2.0), velocity=(25.0, 0.0, 0.0)))
+    boxes = ls.boxes(rows)
+    boxes = dataclasses.replace(boxes, yaw_rate_radps=rng.uniform(-1.0, 1.0, len(boxes)))
+    snap = ls.snapshot(vehicles=boxes, speed_mps=20.0)
+    rays = sweep_rays(snap, LIDAR, 1083)
+    reference = raycast.candidate_ranges(rays, boxes, LIDAR.max_range_m)
+    compiled = fast.compiled_candidate_ranges(rays, boxes, LIDAR.max_range_m)
+    assert (reference[1] == 0).sum() > 50 and (reference[1] > 0).sum() > 20  # far boxes culled, near ones kept
+    for a, b in zip(reference, compiled):
+        np.testing.assert_array_equal(a, b)
