@@ -4,24 +4,37 @@ The table set is a small dataroot's scenes copied under new tokens (benchmarks/s
 pcds are shared, the tables have paper scale). Measured in one run on that table set:
 
   tables        NuScenes(...) opening the tables (the same devkit call on both sides; reported, not in the ratio),
-                and the annotation index (box velocities of the whole table, once per dataroot; reported)
-  devkit        nusc.explorer.map_pointcloud_to_image(radar, camera) per keyframe (pcd read + projection)
-  pipeline      run_pipeline: annotation index, per-scene load_batch (table walk, pcds, poses, boxes,
-                velocities), projection, filter, labels and keyframe metadata
+                and the annotation index (box velocities, per-sample annotation order of the whole table, once per
+                dataroot; reported, and its share per keyframe of the table set in `..._index_amortised`)
+  devkit        per keyframe, the devkit's own radar-to-camera call, nusc.explorer.map_pointcloud_to_image(radar,
+                camera): 6 table look-ups, RadarPointCloud.from_file (header parse, decode, the default radar filter),
+                PIL Image.open of the JPEG (header read), radar -> ego -> global -> ego -> camera with pyquaternion,
+                view_points and the in-image mask. Loading is included; it does less than the pipeline (no temporal
+                frames, no boxes, no occlusion or IoU filter, no labels, no ego velocity)
+  pipeline      run_pipeline: batches of whole scenes (pipeline_run.BATCH_KEYFRAMES), load_batch (table walk with
+                K camera frames checked against folder listings, pcds read and decoded per batch, poses and
+                calibrations, annotations and their velocities from the index), projection, occlusion filter, boxes
+                and IoU filter, radar/anno/ego labels and the keyframe metadata (CameraFrames, paths, instances)
   bench         the whole `star-vlm bench --workers W` command as a subprocess (interpreter, tables, pipeline,
                 QA records, images), at --slice and 2 x --slice keyframes; a line through both gives its fixed
                 cost and its cost per keyframe, and so the estimate for every keyframe of the table set
 
-devkit and pipeline run on the same --slice keyframes (best of --repeats, interleaved); their ratio is the goal
->= 20x. The bench's goal is >= 19 keyframes/s over the whole command at 34k keyframes (30 minutes). The bench's CPU
-seconds are measured too: on a machine shared with other jobs the wall time says little, while CPU time per
-keyframe / workers is the wall time on free cores (the fixed part, tables and index, runs in one process).
+devkit and pipeline run on the same --slice keyframes (best of --repeats, interleaved), wall and CPU time (both are
+single-threaded; on a shared machine the CPU ratio is the steadier); their ratio is the goal >= 20x. The bench's
+goal is >= 19 keyframes/s over the whole command at 34k keyframes (30 minutes). The bench's CPU seconds are measured
+too: CPU time per keyframe / workers is the wall time on free cores (the fixed part, tables and index, runs in one
+process).
 
-Measured 2026-12-15 15:27 UTC on this 2-core machine shared with other sessions (load average 12.9 -> 6.8), a 24-sample
-sim export copied to 34,008 keyframes, --slice 300, --workers 2: tables 11.4 s, annotation index 2.3 s; devkit
-1,621 keyframes/s, pipeline 3,164 keyframes/s (1.95x, goal 20x: not met); bench command 43.6 ms wall and 29.9 ms CPU
-per keyframe, 17 s fixed: 34k keyframes in an estimated 1,498 s = 22.7 keyframes/s (goal 19), 65 keyframes/s on two
-free cores; 0.60 MB written per keyframe (three 4:2:0 frames, the JSONL lines).
+Measured 2026-12-15 16:12 UTC on this 2-core machine shared with other sessions (load average 4.4 -> 3.4), a
+16-sample sim export copied to 34,000 keyframes, --slice 300, --repeats 5, --workers 2: tables 9.7 s, annotation
+index 2.6 s; devkit 1,664 keyframes/s (601 us CPU each), pipeline 6,680 keyframes/s (149 us CPU): 4.0x wall, 4.0x
+CPU (goal 20x: not met), 2.7x with the index's share; bench command 30.4 ms wall and 20.8 ms CPU per keyframe, 12 s
+fixed: 34k keyframes in an estimated 1,045 s = 32.5 keyframes/s (goal 19); 0.62 MB written per keyframe. Before this
+change (one batch per scene, per-keyframe table look-ups, the collector walking the tables), measured the same way
+right before on 800 keyframes of the same set, each version in its own process: 2.3x CPU (260 us per keyframe),
+4.2x after (152 us), devkit 607 / 643 us. Where the 149 us go: load_batch (table look-ups, pcd open/read, reference
+reloads of the skipped samples for their exact reason) ~60, projection + filters + labels ~46 (numpy calls per
+batch), keyframe metadata (CameraFrames, paths, instances) and concatenation ~47 (CPU, 1,600 keyframes).
 
     python benchmarks/bench_pipeline.py --dataroot DIR [--version v1.0-sim] [--keyframes 34000] [--slice 400]
         [--workers 2] [--out result.json]

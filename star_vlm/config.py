@@ -86,7 +86,7 @@ class LidarSurfaceParams(StrictModel):
     bev_radius_per_m: float = pydantic.Field(0.02, ge=0.0)  # ... growing by this per metre of range ...
     bev_radius_max_m: float = pydantic.Field(1.5, gt=0.0)  # ... up to this
     min_surface_points: int = pydantic.Field(1, ge=0)  # fewer non-ground lidar points in the radius: free space
-    visible_fraction: float = pydantic.Field(0.0, ge=0.0, le=1.0)  # share of them the camera must see (0: not tested)
+    visible_fraction: float = pydantic.Field(0.5, ge=0.0, le=1.0)  # share of them the camera must see (0: not tested)
     cell_px: float = pydantic.Field(4.0, gt=0.0)  # z-buffer cell, original image pixels
     window_cells: tuple[int, int] = (3, 9)  # (u, v) cells the z-buffer minimum spreads over (rings are ~30 px apart)
     depth_margin_m: float = pydantic.Field(0.5, ge=0.0)  # a lidar point this much deeper than the z-buffer is hidden

@@ -45,7 +45,7 @@ filter:                  # radar occlusion filter (docs/FILTERS.md); name select
     bev_radius_per_m: 0.02
     bev_radius_max_m: 1.5
     min_surface_points: 1
-    visible_fraction: 0.0          # > 0: that share of the surface must pass the lidar z-buffer (measured no gain)
+    visible_fraction: 0.5          # that share of the surface must pass the lidar z-buffer of the camera (0: off)
     cell_px: 4.0
     window_cells: [3, 9]
     depth_margin_m: 0.5

@@ -15,7 +15,7 @@ def points_in_boxes(points_global_m: np.ndarray, boxes: Boxes) -> np.ndarray:
     in x (and then in y), so the work grows with the points near boxes, not points x boxes."""
     points = np.asarray(points_global_m, float).reshape(-1, 3)
     counts = np.zeros(len(boxes), dtype=np.int64)
-    order = np.argsort(points[:, 0], kind="stable")
+    order = np.argsort(points[:, 0])  # any order of equal x: only counts come out
     sorted_points = points[order]
     xs = sorted_points[:, 0]
     for i in range(len(boxes)):

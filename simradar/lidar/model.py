@@ -80,28 +80,40 @@ def sweep_boxes(world: Boxes, snapshot: WorldSnapshot, lidar: LidarConfig) -> Sw
 
 
 @lru_cache(maxsize=16)
-def _directions_ego(lidar: LidarConfig, firings: int) -> np.ndarray:
+def directions_ego(lidar: LidarConfig, firings: int) -> np.ndarray:
     """(F, B, 3) beam directions in the ego frame (read-only, shared by every sweep of F firings)."""
     d = beams.beam_directions(lidar, firings) @ lidar.extrinsic.rotation.T
     d.setflags(write=False)
     return d
 
 
+@lru_cache(maxsize=16)
+def _firing_geometry(lidar: LidarConfig, firings: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    """What a revolution of F firings shares with every other one of F firings (read-only): each firing's time
+    before the sweep timestamp (s) and heading in the ego frame (rad), the beam elevations (rad) and the angle
+    between the spin axis and the ego's z (rad)."""
+    ext = lidar.extrinsic
+    dt_s = beams.firing_time_before_end_s(lidar, firings)
+    az = beams.firing_azimuths_rad(lidar, firings)
+    flat = np.stack([np.cos(az), np.sin(az), np.zeros(firings)], axis=-1) @ ext.rotation.T
+    heading = np.arctan2(flat[:, 1], flat[:, 0])
+    elevation = beams.elevations_rad(lidar)
+    for a in (dt_s, heading, elevation):
+        a.setflags(write=False)
+    return dt_s, heading, elevation, float(np.arccos(np.clip(ext.rotation[2, 2], -1.0, 1.0)))
+
+
 def sweep_rays(snapshot: WorldSnapshot, lidar: LidarConfig, firings: int) -> raycast.Rays:
     """Steps 1-3: the rays of a revolution ending at `snapshot.timestamp_us`, global frame."""
     ego, ext = snapshot.ego, lidar.extrinsic
-    dt_s = beams.firing_time_before_end_s(lidar, firings)
+    dt_s, heading, elevation, tilt = _firing_geometry(lidar, firings)
     yaw = ego.yaw_global_rad - ego.yaw_rate_radps * dt_s  # (F,)
     position = np.asarray(ego.position_global_m, float) - np.asarray(ego.velocity_global_mps, float) * dt_s[:, None]
     c, s = np.cos(yaw), np.sin(yaw)
     mount = ext.translation_m
     origin = position + np.stack([c * mount[0] - s * mount[1], s * mount[0] + c * mount[1],
                                   np.full(firings, mount[2])], axis=-1)
-    az = beams.firing_azimuths_rad(lidar, firings)
-    flat = np.stack([np.cos(az), np.sin(az), np.zeros(firings)], axis=-1) @ ext.rotation.T
-    tilt = float(np.arccos(np.clip(ext.rotation[2, 2], -1.0, 1.0)))
-    return raycast.Rays(origin, _directions_ego(lidar, firings), c, s, dt_s,
-                        np.arctan2(flat[:, 1], flat[:, 0]) + yaw, beams.elevations_rad(lidar), tilt)
+    return raycast.Rays(origin, directions_ego(lidar, firings), c, s, dt_s, heading + yaw, elevation, tilt)
 
 
 def trace_numpy(rays: raycast.Rays, sb: SweepBoxes, lidar: LidarConfig, noise: np.ndarray, speckle: np.ndarray,

@@ -1,9 +1,10 @@
 """The analytic ARS 408-21 style radar: one `WorldSnapshot` in, one `RadarSweep` (pcd fields + exact truth) out.
 
 Steps (global frame unless named): 1. sensor pose and velocity from the ego and the mount; 2. scatterers on
-vehicles and scenery (building facades get their own point budget, facades and kerbs a weak aspect loss; scenery boxes that cannot reach a FOV zone or
-its side lobes are culled first); 3. FOV zones and side lobes in the radar frame; 4. BEV line of sight: hidden
-vehicle points may return under the blocker (kind 4), hidden scenery is dropped; 5. exact Doppler; 6. radar
+vehicles and scenery (building facades get their own point budget, facades and kerbs a weak aspect loss; scenery
+boxes that cannot reach a FOV zone or its side lobes are culled first); 3. FOV zones and side lobes in the radar
+frame; 4. 3D line of sight through vehicle bodies (above their ground clearance): hidden vehicle points may return
+under the blocker (kind 4), hidden scenery is dropped; 5. exact Doppler; 6. radar
 equation with the two-ray ground multipath factor + Swerling I; 7. multipath ghosts of vehicle detections mirrored
 across guardrails and building facades (`RoadGeometry.wall_lines_global_m`), false alarms; 8. the cluster cap: the
 strongest `max_detections` (see `detection.strongest`); 9. noise, quantisation and ARS 408 fields (quality states

@@ -327,8 +327,8 @@ def iter_batches(nusc: NuScenes, pairs: list[tuple[dict, dict]], cfg: BenchConfi
                  index: AnnotationIndex | None = None) -> Iterator[tuple[KeyframeBatch, list[SkippedSample]]]:
     """`load_batch` over consecutive chunks of `size` pairs, sharing the annotation index and folder listings.
 
-    Chunks of a few dozen keyframes keep every array small enough to stay in cache: at 200 keyframes per batch
-    decoding and assembly cost about 2-3x more per keyframe than at 40 (measured on a sim export).
+    Every step works row by row, so the chunk size changes the time, never the numbers (CPU per keyframe on the
+    34k-keyframe table set, bench_pipeline.py: 1.5x at 16 keyframes per batch, 1.1x at 64, 1.0x from 128 on).
     """
     if size < 1:
         raise ValueError(f"batch size must be >= 1, got {size}")

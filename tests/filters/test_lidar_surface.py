@@ -49,7 +49,10 @@ def test_each_rule_decides_its_point():
     # the wall hides the post: the ray to its lowest lidar point (0.5 m at 40 m) is 0.375 m up at the wall's 30 m,
     # to its highest 0.75 m; +- 0.2 m takes in the wall's lidar at 0.5 m. Over the low wall in keyframe 1 the ray to
     # the sign (2.0 m) is 1.5 m up at 30 m: the 0.5 m wall is below the band
-    assert keep(line_of_sight=False) == [True, False, True, True, False, True, False]
+    assert keep(line_of_sight=False, visible_fraction=0.0) == [True, False, True, True, False, True, False]
+    # the camera z-buffer alone also hides the post: its lidar pixels (u 550, v 437.5 and 425) are within 3 x 9 cells
+    # of 4 px of the wall's (u 550, v 433.3 and 416.7), 10 m nearer; the sign's (v 400, 375) are 8+ cells above it
+    assert keep(line_of_sight=False) == [True, False, False, True, False, True, False]
     # E has static detections in 2 earlier sweeps (sweep 4 counted once, the moving one not at all)
     assert keep(min_persistent_sweeps=2) == [True, False, False, True, False, True, True]
     assert keep(min_persistent_sweeps=0) == [True, False, False, True, False, True, True]
@@ -59,7 +62,8 @@ def test_each_rule_decides_its_point():
     assert keep(bev_radius_per_m=0.2, bev_radius_max_m=5.0)[1] is True
     assert keep(bev_radius_per_m=0.2, bev_radius_max_m=4.0)[1] is False
     # C's persistence radius at 40 m is 0.3 + 0.01 x 40 = 0.7 m: its detections 0.2 m away count; with 0.1 m they do not
-    assert keep(line_of_sight=False, persistence_radius_m=0.1, persistence_radius_per_m=0.0)[2] is False
+    assert keep(line_of_sight=False, visible_fraction=0.0, persistence_radius_m=0.1,
+                persistence_radius_per_m=0.0)[2] is False
 
 
 def test_no_lidar_keeps_nothing():

@@ -144,6 +144,15 @@ def test_the_ray_cull_keeps_every_hit_of_a_brute_force_cast():
     assert (brute_box >= 0).sum() > 1000
     np.testing.assert_array_equal(culled.box.reshape(-1), brute_box)
     np.testing.assert_array_equal(culled.range_m.reshape(-1), brute.range_m)
+    # The compiled cast skips a box for rays with a hit nearer than its range bound: every hit lies beyond it.
+    from simradar.lidar import fast
+
+    if fast.AVAILABLE:
+        near_m = fast.compiled_candidate_ranges(rays, boxes, LIDAR.max_range_m)[4]
+        *pairs, _ = raycast._pair_inputs(rays, boxes, pb, pf, pbeam)
+        every = raycast.pair_hits_numpy(*pairs, np.arange(len(pb)), len(pb))  # each pair on its own: every hit
+        hit = every.box >= 0
+        assert hit.sum() > 1000 and (every.range_m[hit] >= near_m[pb[hit]]).all()
 
 
 def test_compiled_ray_cull_gives_the_numpy_blocks():
@@ -166,5 +175,6 @@ def test_compiled_ray_cull_gives_the_numpy_blocks():
     reference = raycast.candidate_ranges(rays, boxes, LIDAR.max_range_m)
     compiled = fast.compiled_candidate_ranges(rays, boxes, LIDAR.max_range_m)
     assert (reference[1] == 0).sum() > 50 and (reference[1] > 0).sum() > 20  # far boxes culled, near ones kept
-    for a, b in zip(reference, compiled):
+    for a, b in zip(reference, compiled[:4]):
         np.testing.assert_array_equal(a, b)
+    assert np.isinf(compiled[4][reference[1] == 0]).all()  # culled boxes carry no range bound

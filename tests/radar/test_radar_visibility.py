@@ -63,3 +63,16 @@ def test_tall_points_are_seen_over_a_low_blocker():
     pts = np.column_stack([np.full(4, 20.0), np.zeros(4), z])
     hidden = hidden_by_vehicles(pts, np.full(4, -1), np.array([0.0, 0.0, 0.5]), car)
     np.testing.assert_array_equal(hidden, [True, True, False, False])
+
+
+def test_low_points_are_seen_under_a_vehicle_body():
+    """Sensor 0.5 m up, car body from its 0.2 m ground clearance to 1.5 m, footprint x 9..11 m, points at x = 12 m
+    (the ray ends 0.05 m short): it is highest in the footprint where it enters, at 0.5 + (z_p - 0.5) 9 / 11.95, and
+    passes under the body where that is below 0.2 m: z_p < 0.5 - 0.3 x 11.95 / 9 = 0.102 m. Without the clearance
+    every low point is hidden."""
+    car = boxes([dict(id="b", center=(10.0, 0.0, 0.75), size=(2.0, 2.0, 1.5))])
+    z = np.array([0.03, 0.09, 0.12, 0.4])
+    pts = np.column_stack([np.full(4, 12.0), np.zeros(4), z])
+    sensor = np.array([0.0, 0.0, 0.5])
+    np.testing.assert_array_equal(hidden_by_vehicles(pts, np.full(4, -1), sensor, car, 0.2), [False, False, True, True])
+    assert hidden_by_vehicles(pts, np.full(4, -1), sensor, car).all()
