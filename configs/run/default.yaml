@@ -10,6 +10,7 @@ sim:
     overrides:
       - export.camera_frames=keyframes_and_previous
       - export.frames_before_keyframe=3   # frames.stride 3 below: 250 ms between the two frames
+      - export.lidar_sweeps=keyframes_and_previous   # the audit's lidar filters read the keyframe sweep only
   - name: urban
     config: configs/sim/urban.yaml
     scenes: 4
@@ -18,6 +19,7 @@ sim:
     overrides:
       - export.camera_frames=keyframes_and_previous
       - export.frames_before_keyframe=3
+      - export.lidar_sweeps=keyframes_and_previous
 bench:
   config: configs/bench/default.yaml
   overrides:
