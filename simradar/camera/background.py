@@ -63,7 +63,8 @@ def camera_constants(camera: CameraConfig) -> CameraConstants:
     light = lambert(np.array([0.0, 0.0, 1.0]), sun, render.ambient)
 
     def ground_image(albedo: np.ndarray, sky_above: bool = False) -> np.ndarray:
-        """As `shading.ground_rgb` (and `sky_rgb` where no ground) per channel, rounded to uint8."""
+        """Flat ground of `albedo` under the configured sun, faded into the horizon colour by distance (where
+        `sky_above`: the sky gradient, horizon to zenith colour by elevation, where no ground), rounded to uint8."""
         out = np.empty((h, w, 3), np.uint8)
         for ch in range(3):
             plane = (1 - haze) * (albedo[ch] * light) + haze * SKY_HORIZON[ch]

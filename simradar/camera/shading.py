@@ -39,20 +39,6 @@ def haze_fraction(distance_m: np.ndarray, render: RenderConfig) -> np.ndarray:
     return 1.0 - np.exp(-np.asarray(distance_m, dtype=float) / render.haze_distance_m)
 
 
-def sky_rgb(elevation_rad: np.ndarray) -> np.ndarray:
-    """(..., 3) float sky colour by ray elevation above the horizon (pale at the horizon, blue above)."""
-    t = np.clip(np.asarray(elevation_rad) / SKY_GRADIENT_RAD, 0.0, 1.0)[..., None]
-    return (1 - t) * SKY_HORIZON + t * SKY_ZENITH
-
-
-def ground_rgb(albedo: np.ndarray, distance_m: np.ndarray, render: RenderConfig) -> np.ndarray:
-    """(..., 3) float colour of flat ground of `albedo` under the configured sun, hazed by distance."""
-    sun = sun_direction(render.sun_azimuth_deg, render.sun_elevation_deg)
-    lit = albedo * lambert(np.array([0.0, 0.0, 1.0]), sun, render.ambient)
-    f = haze_fraction(distance_m, render)[..., None]
-    return (1 - f) * lit + f * SKY_HORIZON
-
-
 @dataclass(frozen=True)
 class FrameLight:
     """Per-frame lighting and colour randomisation."""

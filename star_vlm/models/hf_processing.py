@@ -8,27 +8,22 @@ from transformers.models.qwen2_5_vl.processing_qwen2_5_vl import Qwen2_5_VLProce
 from transformers.models.qwen3_vl.processing_qwen3_vl import Qwen3VLProcessor
 
 
-class StarQwen3VLProcessor(Qwen3VLProcessor):
+class _WithoutVideo:
+    """Mixin for a Qwen-VL processor class: image processor and tokenizer only (the video one needs torchvision)."""
+
+    @classmethod
+    def get_attributes(cls):
+        return ["image_processor", "tokenizer"]
+
+    def __init__(self, image_processor=None, tokenizer=None, chat_template=None, **kwargs):
+        kwargs.pop("video_processor", None)
+        super().__init__(image_processor=image_processor, tokenizer=tokenizer, video_processor=None,
+                         chat_template=chat_template, **kwargs)
+
+
+class StarQwen3VLProcessor(_WithoutVideo, Qwen3VLProcessor):
     """Qwen3-VL processor without the video processor."""
 
-    @classmethod
-    def get_attributes(cls):
-        return ["image_processor", "tokenizer"]
 
-    def __init__(self, image_processor=None, tokenizer=None, chat_template=None, **kwargs):
-        kwargs.pop("video_processor", None)
-        super().__init__(image_processor=image_processor, tokenizer=tokenizer, video_processor=None,
-                         chat_template=chat_template, **kwargs)
-
-
-class StarQwen25VLProcessor(Qwen2_5_VLProcessor):
+class StarQwen25VLProcessor(_WithoutVideo, Qwen2_5_VLProcessor):
     """Qwen2.5-VL processor without the video processor."""
-
-    @classmethod
-    def get_attributes(cls):
-        return ["image_processor", "tokenizer"]
-
-    def __init__(self, image_processor=None, tokenizer=None, chat_template=None, **kwargs):
-        kwargs.pop("video_processor", None)
-        super().__init__(image_processor=image_processor, tokenizer=tokenizer, video_processor=None,
-                         chat_template=chat_template, **kwargs)
