@@ -2,6 +2,7 @@
 
   `ground_pass`  background, road and marking colours picked by their masks, plus the world-anchored ground grain
                  (what render.py's numpy path does with a copy, two masked copies and texture.add_ground_grain);
+  `face_merge`   one large face's depth test and writes (raster._fill_each's compare, masks and three copies);
   `finish_pass`  depth = 1 / inverse depth (0 where nothing) and RGB = exposure * RGB + sensor noise, saturated
                  (cv2.divide + cv2.threshold + cv2.addWeighted in the numpy path).
 
@@ -81,7 +82,25 @@ def _finish_pass(rgb, inverse_depth, depth, gain, noise, dy, dx, bias):
                 r[i] = np.uint8(np.int32(min(max(np.rint(np.float32(r[i]) * gain), zero), top)))
 
 
+def face_merge(a, b, c, u_px, v_px, x0, y0, mask, codes, colours, value, inverse_depth, rgb, instance):
+    """Depth-test one face over its rectangle (x0, y0) + mask.shape into the buffers, in place: 1 / z = (v b + c) +
+    u a in float32 (as raster._fill_each); where `mask` and nearer than `inverse_depth`, write 1 / z, the colour
+    `colours[codes]` ((N_CODES, 3) uint8 indexed by the (h, w) uint8 code map) and the instance `value`."""
+    height, width = mask.shape
+    for j in range(height):
+        row = v_px[y0 + j] * b + c
+        zb, px, ids, m, cd = inverse_depth[y0 + j], rgb[y0 + j], instance[y0 + j], mask[j], codes[j]
+        for i in range(width):
+            inv = row + u_px[x0 + i] * a
+            if m[i] and inv > zb[x0 + i]:
+                zb[x0 + i] = inv
+                for ch in range(3):
+                    px[x0 + i, ch] = colours[cd[i], ch]
+                ids[x0 + i] = value
+
+
 if AVAILABLE:
+    face_merge = numba.njit(cache=True, nogil=True)(face_merge)
     _ground_pass = numba.njit(cache=True, nogil=True, error_model="numpy")(_ground_pass)
     _finish_pass = numba.njit(cache=True, nogil=True, error_model="numpy")(_finish_pass)
 

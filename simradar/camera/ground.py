@@ -65,13 +65,18 @@ def _fixed_point(uv: np.ndarray) -> np.ndarray:
     return np.round(uv * (1 << SHIFT_BITS)).astype(np.int32)
 
 
-def _project_clipped(polygons_camera_m: list[np.ndarray], intrinsic: np.ndarray, near_m: float) -> list[np.ndarray]:
+def _project_clipped_each(polygons_camera_m: list[np.ndarray], intrinsic: np.ndarray,
+                          near_m: float) -> list[np.ndarray | None]:
+    """Each polygon clipped to z >= near_m and projected to fixed-point pixels; None where nothing is left."""
     out = []
     for poly in polygons_camera_m:
         clipped = clip_polygon_near(poly, near_m)
-        if len(clipped) >= 3:
-            out.append(_fixed_point(project_polygon(clipped, intrinsic)))
+        out.append(_fixed_point(project_polygon(clipped, intrinsic)) if len(clipped) >= 3 else None)
     return out
+
+
+def _project_clipped(polygons_camera_m: list[np.ndarray], intrinsic: np.ndarray, near_m: float) -> list[np.ndarray]:
+    return [p for p in _project_clipped_each(polygons_camera_m, intrinsic, near_m) if p is not None]
 
 
 def road_mask(
@@ -90,6 +95,25 @@ def road_mask(
     return mask
 
 
+# All marking quads of a road and the marking each belongs to, once per RoadGeometry object.
+_ROAD_QUADS: dict[int, tuple[weakref.ref, np.ndarray, np.ndarray]] = {}
+
+
+def _road_marking_quads(road: RoadGeometry) -> tuple[np.ndarray, np.ndarray]:
+    """(Q, 4, 3) painted quads of all of `road`'s markings and (Q,) the index of the marking of each (ascending)."""
+    key = id(road)
+    hit = _ROAD_QUADS.get(key)
+    if hit is not None and hit[0]() is road:
+        return hit[1], hit[2]
+    parts = [cached_marking_quads(m) for m in road.markings]
+    quads = np.concatenate(parts) if parts else np.zeros((0, 4, 3))
+    owner = np.repeat(np.arange(len(parts)), [len(p) for p in parts])
+    for a in (quads, owner):
+        a.flags.writeable = False
+    _ROAD_QUADS[key] = (weakref.ref(road, lambda _ref, key=key: _ROAD_QUADS.pop(key, None)), quads, owner)
+    return quads, owner
+
+
 def marking_mask(
     road: RoadGeometry,
     camera_from_global: RigidTransform,
@@ -101,18 +125,23 @@ def marking_mask(
     """(H, W) uint8, 255 on the painted lane markings nearer than `range_m` to the camera."""
     width_px, height_px = size_px
     mask = np.zeros((height_px, width_px), np.uint8)
-    for marking in road.markings:  # one fill per marking: its quads only share edges, so even-odd filling is exact
-        quads = cached_marking_quads(marking)
-        if not len(quads):
-            continue
-        cam = camera_from_global.apply(quads.reshape(-1, 3)).reshape(-1, 4, 3)
-        z = cam[..., 2]
-        near_enough = np.einsum("qk,qk->q", cam[:, 0], cam[:, 0]) < range_m * range_m
-        in_front = z.min(axis=1) >= near_m
-        crossing = near_enough & ~in_front & (z.max(axis=1) >= near_m)
-        whole = cam[near_enough & in_front]
-        projected = list(_fixed_point(project_polygon(whole, intrinsic)))
-        projected += _project_clipped(list(cam[crossing]), intrinsic, near_m)
-        if projected:
-            cv2.fillPoly(mask, projected, 255, cv2.LINE_8, SHIFT_BITS)
+    quads, owner = _road_marking_quads(road)  # all markings at once; filled one marking at a time below
+    if not len(quads):
+        return mask
+    cam = camera_from_global.apply(quads.reshape(-1, 3)).reshape(-1, 4, 3)
+    z = cam[..., 2]
+    near_enough = np.einsum("qk,qk->q", cam[:, 0], cam[:, 0]) < range_m * range_m
+    in_front = z.min(axis=1) >= near_m
+    crossing = np.flatnonzero(near_enough & ~in_front & (z.max(axis=1) >= near_m))
+    whole = np.flatnonzero(near_enough & in_front)
+    projected = _fixed_point(project_polygon(cam[whole], intrinsic))
+    bounds = np.searchsorted(owner[whole], np.arange(len(road.markings) + 1))
+    clipped: dict[int, list[np.ndarray]] = {}
+    for i, poly in zip(crossing.tolist(), _project_clipped_each(list(cam[crossing]), intrinsic, near_m)):
+        if poly is not None:
+            clipped.setdefault(int(owner[i]), []).append(poly)
+    for j in range(len(road.markings)):  # one fill per marking: its quads only share edges, so even-odd is exact
+        polys = list(projected[bounds[j] : bounds[j + 1]]) + clipped.get(j, [])
+        if polys:
+            cv2.fillPoly(mask, polys, 255, cv2.LINE_8, SHIFT_BITS)
     return mask

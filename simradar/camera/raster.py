@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from simradar.camera import fast
 from simradar.camera.faces import BODY, MAX_DETAILS, VisibleFaces
 from simradar.camera.pinhole import clip_polygon_near, plane_inverse_depth
 
@@ -123,32 +124,61 @@ def rasterise(
     instance: np.ndarray,
     u_px: np.ndarray,
     v_px: np.ndarray,
+    use_numba: bool = True,
 ) -> None:
     """Depth-test every face into `inverse_depth`, `rgb` and `instance` in place (nearer = larger 1 / z wins).
 
     `colour_rgb` (R, N_CODES, 3) uint8 colour of each code on each face, `instance_value` (R,) its instance id;
     `u_px` (W,), `v_px` (H,) float32 pixel coordinates. The buffers must be C-contiguous. Small faces go through
     one vectorised pass, the others are filled one by one; both test against the same buffer, so the order is
-    immaterial.
+    immaterial. The one-by-one fill merges each face compiled (`fast.face_merge`) when numba is installed and
+    `use_numba`, else with OpenCV (the reference): the same pixels and values.
     """
     if not all(b.flags.c_contiguous for b in (inverse_depth, rgb, instance)):
         raise ValueError("rasterise needs C-contiguous inverse_depth, rgb and instance buffers")
     small = ~polygons.clipped & (polygons.area_px2 <= SMALL_AREA_PX2)  # thin far slivers too, whatever their rectangle
     detail_row = np.full(len(polygons), -1)
     detail_row[polygons.detailed] = np.arange(len(polygons.detailed))
-    _fill_each(polygons, np.flatnonzero(~small), detail_row, colour_rgb, instance_value, inverse_depth, rgb, instance,
-               u_px, v_px)
+    fill = _fill_each_compiled if use_numba and fast.AVAILABLE else _fill_each
+    fill(polygons, np.flatnonzero(~small), detail_row, colour_rgb, instance_value, inverse_depth, rgb, instance,
+         u_px, v_px)
     _fill_small(polygons, np.flatnonzero(small), detail_row, colour_rgb, instance_value, inverse_depth, rgb, instance)
 
 
-def _fill_each(polygons, idx, detail_row, colour_rgb, instance_value, inverse_depth, rgb, instance, u_px, v_px):
-    """One face at a time over its rectangle, masked by its polygon drawn with OpenCV."""
+def _face_inputs(polygons, idx, detail_row):
+    """Per face of `idx`: fixed-point body and detail polygons relative to its rectangle, detail codes, rows."""
     origin = polygons.rect_px[idx, None, :2].astype(float)
     bodies = np.round((polygons.body_uv[idx] - origin) * _SCALE).astype(np.int32)
     rows = detail_row[idx]  # -1 (no details) picks the zero row appended below
     details_uv = np.concatenate([polygons.details_uv, np.zeros((1, MAX_DETAILS, MAX_VERTICES, 2))])
     details = np.round((details_uv[rows] - origin[:, None]) * _SCALE).astype(np.int32)
     codes = np.concatenate([polygons.detail_code, np.zeros((1, MAX_DETAILS), int)])[rows]
+    return bodies, details, codes, rows
+
+
+def _fill_each_compiled(polygons, idx, detail_row, colour_rgb, instance_value, inverse_depth, rgb, instance, u_px,
+                        v_px):
+    """`_fill_each` with the polygons drawn by OpenCV as a mask and a colour-code map, merged by `fast.face_merge`."""
+    bodies, details, codes, rows = _face_inputs(polygons, idx, detail_row)
+    coefs = polygons.inverse_depth_coef[idx].astype(np.float32)
+    values = instance_value[idx].tolist()
+    for k, (x0, y0, x1, y1) in enumerate(polygons.rect_px[idx].tolist()):
+        shape = (y1 - y0, x1 - x0)
+        mask = np.zeros(shape, np.uint8)
+        cv2.fillConvexPoly(mask, bodies[k], 255, cv2.LINE_8, SHIFT_BITS)
+        code_map = np.full(shape, BODY, np.uint8)
+        if rows[k] >= 0:
+            for code, poly in zip(codes[k].tolist(), details[k]):
+                if code:
+                    cv2.fillConvexPoly(code_map, poly, code, cv2.LINE_8, SHIFT_BITS)
+        a, b, c = coefs[k]
+        fast.face_merge(a, b, c, u_px, v_px, x0, y0, mask, code_map, colour_rgb[idx[k]], values[k], inverse_depth,
+                        rgb, instance)
+
+
+def _fill_each(polygons, idx, detail_row, colour_rgb, instance_value, inverse_depth, rgb, instance, u_px, v_px):
+    """One face at a time over its rectangle, masked by its polygon drawn with OpenCV."""
+    bodies, details, codes, rows = _face_inputs(polygons, idx, detail_row)
     coefs = polygons.inverse_depth_coef[idx].astype(np.float32)
     colours = colour_rgb[idx].tolist()
     values = instance_value[idx].tolist()

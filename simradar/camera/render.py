@@ -5,8 +5,9 @@ Per frame (what is constant per camera comes from `background.camera_constants`)
   2. inverse-depth buffer = the ground plane's, then every visible box face depth-tested into it, writing its
      colours and instance id where it is nearest (raster.py: a true z-buffer, independent of drawing order);
   3. depth = 1 / inverse depth (0 where nothing), then the frame's exposure and sensor noise.
-Steps 1 and 3 run as two compiled full-frame passes (simradar.camera.fast) when numba is installed, else with
-numpy/OpenCV, the reference (`use_numba=False`): the same images, RGB to 1 DN (tests/camera/test_camera_fast.py).
+Steps 1 and 3 run as two compiled full-frame passes, and step 2 merges large faces compiled (simradar.camera.fast),
+when numba is installed, else with numpy/OpenCV, the reference (`use_numba=False`): the same images, RGB to 1 DN
+(tests/camera/test_camera_fast.py).
 """
 from __future__ import annotations
 
@@ -100,7 +101,7 @@ def render_frame(
     polygons = face_polygons(faces, k, size, render.near_plane_m)
     colours = face_colours(faces, boxes.color_rgb, light, render, polygons.face)
     values = instances[faces.box_index[polygons.face]]
-    rasterise(polygons, colours, values, inverse_depth, rgb, instance, const.u_px, const.v_px)
+    rasterise(polygons, colours, values, inverse_depth, rgb, instance, const.u_px, const.v_px, compiled)
 
     # 3. Depth, exposure, noise.
     if compiled:

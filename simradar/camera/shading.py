@@ -1,6 +1,6 @@
 """Colours: palette, sun and Lambert shading, haze and per-frame light randomisation.
 
-Backgrounds (sky, off-road ground, asphalt, markings) are shaded once per camera under the configured sun;
+Backgrounds (sky, off-road ground, asphalt, markings) are shaded once per camera (background.py) from these colours;
 per frame the sun direction, each box's paint and the exposure of the whole frame vary.
 """
 from __future__ import annotations
