@@ -1,7 +1,7 @@
 # The CPU default: a tiny randomly initialised Qwen3-VL (real architecture, ~1.5 M parameters) trained from scratch
 # on STAR-Bench radar, anno and ego records, jointly on motion, radial velocity and ego velocity, with the input
 # options of docs/TRAINING.md (cached patches, 64 px marker crops, the 2 frames stacked in one temporal patch).
-# 700 steps: 9.6 min on the 2 cores while ~7 other jobs shared them (load 8-9); the budget is the main job's 15 min.
+# 2,000 steps: the step budget fills the main job's 15 min on 2 idle cores (700 steps trained in 3.3 min there).
 # `star-vlm train --config configs/train/tiny_cpu.yaml --qa BENCH/qa_radar.jsonl --qa BENCH/qa_anno.jsonl
 #  --qa BENCH/qa_ego.jsonl --out OUT`
 seed: 0
@@ -49,9 +49,9 @@ optim:
   min_lr_ratio: 0.1
   batch_size: 16
   grad_accum_steps: 1
-  max_steps: 700
+  max_steps: 2000
   max_grad_norm: 1.0
-save_every_steps: 350
+save_every_steps: 500
 keep_checkpoints: 1
 log_every_steps: 10
 resume: true
