@@ -7,15 +7,22 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 
 from star_vlm.errors import StarVLMError
 from typedyaml import ConfigError
 
 COMMANDS = ("run", "bench", "audit", "train", "eval", "score", "compare", "stress", "tad", "experiment")
+TORCH_COMMANDS = ("run", "train", "eval", "experiment")
 
 
 def _load(name: str):
+    if name in TORCH_COMMANDS:
+        # OpenMP threads sleep instead of spinning while they wait: on cores shared with other work, spinning
+        # threads made a training step 5-10x slower (measured, benchmarks/bench_train.py notes). Set before torch
+        # is imported, which the command modules do.
+        os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
     return importlib.import_module(f"star_vlm.commands.{name}")
 
 

@@ -34,10 +34,11 @@ import pydantic
 from star_vlm.config import load_bench_config
 from star_vlm.errors import StarVLMError
 from star_vlm.jsonio import write_json, write_text_atomic
+from star_vlm.qa.records import QA_FILES
 from typedyaml import StrictModel, load_config
 
 DEFAULT_RUN_CONFIG = Path(__file__).resolve().parent.parent / "configs" / "run" / "default.yaml"
-QA_NAMES = ("qa_radar.jsonl", "qa_anno.jsonl", "qa_ego.jsonl")
+QA_NAMES = tuple(QA_FILES.values())  # the three bench files, in the bench's source order
 VERSION = "v1.0-sim"
 
 

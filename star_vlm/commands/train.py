@@ -1,12 +1,6 @@
 """`star-vlm train --config configs/train/NAME.yaml [--set key=value ...]`."""
 from __future__ import annotations
 
-import os
-
-# OpenMP threads sleep instead of spinning while they wait: on cores shared with other work, spinning threads made
-# a training step 5-10x slower (measured, benchmarks/bench_train.py notes). Set before torch is imported.
-os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
-
 import argparse
 
 HELP = "fine-tune a Qwen-VL model (or the tiny local one) on STAR-Bench QA records"

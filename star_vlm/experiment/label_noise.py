@@ -20,10 +20,9 @@ import pydantic
 
 from star_vlm.errors import StarVLMError
 from star_vlm.jsonio import write_json, write_text_atomic
+from star_vlm.main_job import QA_NAMES, VERSION, TrainStep
 from typedyaml import StrictModel, load_config
 
-QA_NAMES = ("qa_radar.jsonl", "qa_anno.jsonl", "qa_ego.jsonl")
-VERSION = "v1.0-sim"
 DEFAULT_CONFIG = Path(__file__).resolve().parents[2] / "configs" / "run" / "label_noise.yaml"
 METRICS = (  # (name, path in metrics.json)
     ("radar motion accuracy", ("truth", "radar", "motion", "accuracy")),
@@ -35,11 +34,6 @@ METRICS = (  # (name, path in metrics.json)
 )
 
 
-class TrainPart(StrictModel):
-    config: str = "configs/train/tiny_cpu.yaml"
-    overrides: tuple[str, ...] = ()
-
-
 class EvalPart(StrictModel):
     batch_size: int = pydantic.Field(32, gt=0)
     max_records_per_group: int = pydantic.Field(150, ge=0)
@@ -49,7 +43,7 @@ class EvalPart(StrictModel):
 class LabelNoiseConfig(StrictModel):
     run_dir: str = "runs/default"  # a main-job output folder
     seeds: tuple[int, ...] = (0, 1, 2)
-    train: TrainPart = TrainPart()
+    train: TrainStep = TrainStep()
     eval: EvalPart = EvalPart()
 
     @pydantic.model_validator(mode="after")
