@@ -30,11 +30,26 @@ radar:
   yaw_deg: 0.2
   rate_hz: 13.0
   phase_s: 0.031
+  # Two scans each cycle, each with its own detector and cluster list (detection.py): the far scan (zone 1) and the
+  # near scan (zones 2 and 3, one antenna pattern). Zone gains from the data sheet's ranges for one target: far scan
+  # 250 m on boresight, near scan 100 m on its boresight (70 m at +-45 deg) and 20 m at +-60 deg, so gain =
+  # 40 log10(R_zone / 250 m), plus the edge loss where the range is stated at the edge: near 40 log10(100/250) =
+  # -15.9 dB, wide 40 log10(20/250) + 3 = -40.9 dB. The near scan's range gate is 128 m: the two real near lists
+  # that reach it both end there (valid clusters out to 128 m at up to 28 deg, 105 m at 49 deg); the data sheet's
+  # 70 / 100 / 20 m are detection ranges of a reference target, not the gate. Elevation opening (data sheet): 14 deg
+  # far scan, 20 deg near scan (full angles).
   fov_zones:
-  - {half_angle_deg: 9.0, max_range_m: 250.0, gain_db: 0.0, range_resolution_m: 1.79, azimuth_resolution_deg: 1.6}
-  - {half_angle_deg: 45.0, max_range_m: 70.0, gain_db: -6.0, range_resolution_m: 0.39, azimuth_resolution_deg: 4.5}
-  - {half_angle_deg: 60.0, max_range_m: 20.0, gain_db: -12.0, range_resolution_m: 0.39, azimuth_resolution_deg: 12.3}
+  - {half_angle_deg: 9.0, max_range_m: 250.0, gain_db: 0.0, range_resolution_m: 1.79, azimuth_resolution_deg: 1.6,
+     elevation_half_angle_deg: 7.0, scan: far}
+  - {half_angle_deg: 45.0, max_range_m: 128.0, gain_db: -15.9, range_resolution_m: 0.39, azimuth_resolution_deg: 4.5,
+     elevation_half_angle_deg: 10.0, scan: near}
+  - {half_angle_deg: 60.0, max_range_m: 128.0, gain_db: -40.9, range_resolution_m: 0.39, azimuth_resolution_deg: 12.3,
+     elevation_half_angle_deg: 10.0, scan: near}
+  scan_order: [near, far]  # the pcd's cluster list: near list first, then far; the 125 cap is filled in this order
+  near_far_range_flag_m: 95.0
   min_range_m: 0.25
+  resolve_peaks: true  # one cluster per range-azimuth-Doppler cell (the strongest scatterer's)
+  doppler_resolution_mps: 0.1
   beam_edge_loss_db: 3.0
   sidelobe_margin_deg: 5.0
   sidelobe_loss_db: 6.0
@@ -68,8 +83,9 @@ radar:
   velocity_resolution_mps: 0.25
   rcs_resolution_dbsm: 0.5
   rcs_limits_dbsm: [-64.0, 63.5]
-  # False alarms follow from the detector: Pfa 1e-6 x range-azimuth cells (250/1.79 x 18/1.6 + 70/0.39 x 90/4.5
-  # + 20/0.39 x 120/12.3 = 1571 + 3590 + 500 = 5661) = 0.0057 per sweep; RCS from the threshold SNR at each range.
+  # False alarms follow from the detector: Pfa 1e-6 x range-azimuth cells (far 250/1.79 x 18/1.6 = 1571, near
+  # 128/0.39 x 90/4.5 + 128/0.39 x 120/12.3 = 9766: 11337) = 0.011 per sweep, each scan its share; RCS from the
+  # threshold SNR at each range.
   clutter_rate_per_sweep: null
   clutter_rcs_mean_dbsm: null
   clutter_rcs_std_db: 4.0
@@ -87,15 +103,18 @@ radar:
   child_margin_db: 10.0
   interference_cells: 1.6
   ghost_invalid_probability: 0.1
-  # The four SNR-referred fits below were made at reference_snr_db 5.0; the reference rose by 13.7 dB, so they are
-  # moved with it (+13.7 dB; scales x 10^(13.7/20) = 4.84) to give the same codes for the same target and range.
-  ambiguity_snr_db: 25.7
-  position_rms_floor_m: 0.65
-  range_rms_snr_scale: 9.7
-  azimuth_rms_floor_deg: 0.8
-  azimuth_rms_snr_scale: 4.84
+  # The SNR-referred quality-field parameters below are fits, not physics: refitted for this rig (two scans, data-sheet
+  # gains) on the 3 real sweeps' shares of ambig_state, x_rms, y_rms and vx_rms (sum of total variations on urban and
+  # highway snapshots, a grid over each pair; scripts/fit_quality_fields.py). The fit lands near the first pass's
+  # values where the physics kept them (range scale 9.7 -> 10.0), and at a lower azimuth floor, within the data
+  # sheet's accuracy (0.1 deg far, 0.3 deg near on boresight, 1 deg at +-45 deg).
+  ambiguity_snr_db: 13.2
+  position_rms_floor_m: 0.62
+  range_rms_snr_scale: 10.0
+  azimuth_rms_floor_deg: 0.36
+  azimuth_rms_snr_scale: 1.7
   velocity_rms_floor_mps: 0.29
-  velocity_rms_snr_scale_mps: 4.84
+  velocity_rms_snr_scale_mps: 0.8
   lateral_velocity_rms_code: 3
 
 # Velodyne HDL-32E as nuScenes LIDAR_TOP (see simradar/lidar/config.py for each parameter's meaning and unit).

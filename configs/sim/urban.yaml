@@ -10,7 +10,9 @@ traffic:
   lanes_count: 2
   lane_width_m: 3.3
   speed_limit_mps: 13.9  # 50 km/h
-  vehicles_count: 24
+  # Traffic density from v1.0-mini: 18.9 cars, 1.6 trucks and 0.9 buses annotated per sample (instance.json), about
+  # 21 vehicles around the ego; this street gives 21.7 within 50 m (3 scenes x 12 s), 30 with the 24 + 16 of before.
+  vehicles_count: 14
   density_veh_per_km_lane: 45.0
   ahead_fraction: 0.7
   traffic_speed_mps: [8.0, 13.0]
@@ -44,7 +46,7 @@ traffic:
     opposing_lanes_count: 2
     block_length_m: 110.0
     first_intersection_ahead_m: 70.0
-    cross_vehicles_count: 16
+    cross_vehicles_count: 8
     parking_width_m: 2.6
     arrival_rate_vps: 0.1  # queues waiting at the red lights at the start
     parking_occupancy: 0.7

@@ -1,6 +1,6 @@
 """What makes a radar imperfect: measurement noise and quantisation, false alarms (clutter) and multipath ghosts.
 
-Under-body returns (kind 4) come from `visibility.py`'s hidden vehicle points and are chosen in `model.py`.
+Under-body returns (kind 4) come from `visibility.py`'s hidden points and are chosen in `model.py`.
 """
 from __future__ import annotations
 
@@ -61,26 +61,30 @@ def resolution_cells(radar: RadarConfig) -> np.ndarray:
                      for z in radar.fov_zones])
 
 
-def false_alarm_rate_per_sweep(radar: RadarConfig) -> float:
-    """Mean false alarms per sweep: the rig's override, else a CFAR detector's Pfa in every range-azimuth cell."""
+def false_alarm_rate_per_sweep(radar: RadarConfig, scan: str | None = None) -> float:
+    """Mean false alarms per sweep (of one scan's list; None: of all): the rig's override, shared among the scans in
+    proportion to their cells, else a CFAR detector's Pfa in every range-azimuth cell."""
+    cells = resolution_cells(radar)
+    share = 1.0 if scan is None else cells[radar.scan_zones(scan)].sum() / cells.sum()
     if radar.clutter_rate_per_sweep is not None:
-        return float(radar.clutter_rate_per_sweep)
-    return float(radar.false_alarm_probability * resolution_cells(radar).sum())
+        return float(radar.clutter_rate_per_sweep) * share
+    return float(radar.false_alarm_probability * cells.sum()) * share
 
 
-def clutter(radar: RadarConfig, rng: np.random.Generator) -> Clutter:
+def clutter(radar: RadarConfig, rng: np.random.Generator, scan: str | None = None) -> Clutter:
     """A Poisson number of false alarms (`false_alarm_rate_per_sweep`), static-looking, spread uniformly over the
-    range-azimuth cells of the scans: a CFAR detector has the same false-alarm probability in every cell, and cells
+    range-azimuth cells of the scan's zones (`scan` None: of every zone): a CFAR detector has the same false-alarm probability in every cell, and cells
     are polar (range bins x azimuth bins), so false alarms are uniform in range and azimuth, zone by zone in
     proportion to its cell count. A false alarm is noise above the threshold: with noise power 1 the threshold is
     T = -ln(Pfa) (the Swerling I form of `detection.detection_probability`), the excess of exponential noise above it
     is Exp(1), so its power is T + Exp(1) and its apparent SNR (power - 1) sits just above the threshold; the sensor
     reports the RCS that gives that SNR at its range and beam gain (`detection.snr_db` solved for the RCS). A rig
     `clutter_rcs_mean_dbsm` replaces that by normal RCS (mean, `clutter_rcs_std_db`)."""
-    k = int(rng.poisson(false_alarm_rate_per_sweep(radar)))
-    half = np.radians([z.half_angle_deg for z in radar.fov_zones])
-    rmax = np.array([z.max_range_m for z in radar.fov_zones])
-    cells = resolution_cells(radar)
+    k = int(rng.poisson(false_alarm_rate_per_sweep(radar, scan)))
+    zones = np.arange(len(radar.fov_zones)) if scan is None else radar.scan_zones(scan)
+    half = np.radians([radar.fov_zones[z].half_angle_deg for z in zones])
+    rmax = np.array([radar.fov_zones[z].max_range_m for z in zones])
+    cells = resolution_cells(radar)[zones]
     zone = rng.choice(len(cells), size=k, p=cells / cells.sum())
     r = rng.uniform(radar.min_range_m, rmax[zone], k)
     az = rng.uniform(-1.0, 1.0, k) * half[zone]
@@ -90,7 +94,7 @@ def clutter(radar: RadarConfig, rng: np.random.Generator) -> Clutter:
         rcs = rng.normal(radar.clutter_rcs_mean_dbsm, radar.clutter_rcs_std_db, k)
     else:
         snr = 10.0 * np.log10(-np.log(radar.false_alarm_probability) + rng.exponential(1.0, k) - 1.0)
-        rcs = snr - detection.snr_db(np.zeros(k), r, detection.beam_gain_db(r, az, radar), radar)
+        rcs = snr - detection.snr_db(np.zeros(k), r, detection.beam_gain_db(r, az, radar, scan=scan), radar)
     return Clutter(pos, v, rcs)
 
 

@@ -5,7 +5,7 @@ rates, fields of view wider than 180 deg, probabilities outside [0, 1]) are reje
 """
 from __future__ import annotations
 
-from typing import Annotated
+from typing import Annotated, Literal
 
 import numpy as np
 import pydantic
@@ -17,11 +17,16 @@ Probability = Annotated[float, pydantic.Field(ge=0.0, le=1.0)]
 
 
 class FovZone(StrictModel):
-    """One field-of-view zone: |azimuth| <= half_angle_deg and range <= max_range_m, with its antenna gain."""
+    """One field-of-view zone: |azimuth| <= half_angle_deg, |elevation| <= elevation_half_angle_deg and
+    range <= max_range_m, with its antenna gain (radar frame; elevation from the horizontal boresight plane)."""
 
     half_angle_deg: float = pydantic.Field(gt=0, le=90)  # half of the zone's FOV; a full FOV is <= 180 deg
     max_range_m: float = pydantic.Field(gt=0)
     gain_db: float = 0.0  # two-way antenna gain of this beam relative to `RadarConfig.reference_snr_db`
+    elevation_half_angle_deg: float = pydantic.Field(90.0, gt=0, le=90)  # 90: no elevation limit
+    # The scan this zone belongs to: the ARS 408 runs a far and a near scan every cycle, each with its own detector
+    # and cluster list, so a target inside both is reported twice (see `RadarConfig.scan_order`).
+    scan: Literal["far", "near"] = "far"
     # Resolution cell of the scan behind this zone (ARS 408-21 data sheet: far scan 1.79 m / 1.6 deg, near scan
     # 0.39 m / 4.5 deg at +-45 deg, 12.3 deg at +-60 deg): two clusters closer than one cell in both are not resolved.
     range_resolution_m: float = pydantic.Field(1.79, gt=0)
@@ -42,11 +47,19 @@ class RadarConfig(StrictModel):
         FovZone(half_angle_deg=9.0, max_range_m=250.0, gain_db=0.0, range_resolution_m=1.79,
                 azimuth_resolution_deg=1.6),
         FovZone(half_angle_deg=45.0, max_range_m=70.0, gain_db=-6.0, range_resolution_m=0.39,
-                azimuth_resolution_deg=4.5),
+                azimuth_resolution_deg=4.5, scan="near"),
         FovZone(half_angle_deg=60.0, max_range_m=20.0, gain_db=-12.0, range_resolution_m=0.39,
-                azimuth_resolution_deg=12.3),
+                azimuth_resolution_deg=12.3, scan="near"),
     )
+    # The cluster list: the scans' lists one after the other in this order, each sorted by range, the cap filled
+    # in this order (real nuScenes pcds: ids 0..k-1 the near list, then the far list; 73 + 52, 89 + 36, 125 + 0).
+    scan_order: tuple[Literal["far", "near"], ...] = ("near", "far")
+    near_far_range_flag_m: float = pydantic.Field(95.0, gt=0)  # near-scan clusters beyond, in the far beam: 0x0f
     min_range_m: float = pydantic.Field(0.25, ge=0)
+    # Scatterers within one range, azimuth and Doppler cell of a stronger one are not a cluster of their own
+    # (ARS 408-21 velocity resolution 0.37 km/h far, 0.43 km/h near: 0.1 m/s).
+    resolve_peaks: bool = False
+    doppler_resolution_mps: float = pydantic.Field(0.1, gt=0)
     beam_edge_loss_db: float = pydantic.Field(3.0, ge=0)  # extra loss at a zone's edge, quadratic in az/half_angle
     # Side lobes: a point up to this far outside a zone's azimuth edge (within its range) is still seen, with
     # `sidelobe_loss_db` less gain; the sensor flags such clusters invalid (0x07, outside the field of view).
@@ -79,7 +92,7 @@ class RadarConfig(StrictModel):
     scatterer_height_fraction: tuple[Probability, Probability] = (0.2, 0.6)  # z range of points, fraction of height
 
     # Occlusion and under-body returns.
-    underbody_probability: Probability = 0.3  # a hidden vehicle point comes back under the blocker
+    underbody_probability: Probability = 0.3  # a point hidden by a vehicle comes back under it
     underbody_loss_db: float = pydantic.Field(8.0, ge=0)
     vehicle_ground_clearance_m: float = pydantic.Field(0.2, ge=0)  # rays this low pass under a vehicle's body
 
@@ -145,7 +158,15 @@ class RadarConfig(StrictModel):
             raise ValueError(f"rcs_limits_dbsm must be (low, high) with low < high, got {self.rcs_limits_dbsm}")
         if self.min_range_m >= self.max_range_m:
             raise ValueError(f"min_range_m {self.min_range_m} must be below the largest zone range {self.max_range_m}")
+        scans = {z.scan for z in self.fov_zones}
+        if len(set(self.scan_order)) != len(self.scan_order) or not scans <= set(self.scan_order):
+            raise ValueError(f"scan_order {list(self.scan_order)} must name each scan of fov_zones ({sorted(scans)}) "
+                             "once")
         return self
+
+    def scan_zones(self, scan: str) -> np.ndarray:
+        """Indices into `fov_zones` of the zones of one scan."""
+        return np.array([k for k, z in enumerate(self.fov_zones) if z.scan == scan], dtype=int)
 
     @property
     def max_range_m(self) -> float:

@@ -3,11 +3,13 @@
 SNR_dB = reference_snr_db + zone gain - edge loss + RCS_dBsm - 40 log10(R / reference_range_m) + two-ray ground
 factor; a point is seen with Pd = Pfa^(1 / (1 + SNR)) (Swerling I, one look).
 
-The cluster cap (`strongest`): the ARS 408 sends at most `max_detections` clusters per cycle (125 in nuScenes
-files). Which ones it keeps is its detection priority, the signal strength: the list is filled from the strongest
-peak down, so the weakest clusters are the ones lost. The real sweeps support this rather than a nearest-first rule:
-the shared real RADAR_FRONT sweep at the cap still holds clusters out to 220 m, and the clusters of capped sweeps
-are mostly strong (median RCS 6 dBsm); a nearest-first cap would empty the far range of every crowded city sweep.
+Two scans, two cluster lists: the ARS 408 runs a far scan (narrow, long) and a near scan (wide, short) every
+cycle, each with its own detector, so a target inside both is detected twice (independent draws, independent
+noise). The cluster cap (`capped_lists`): at most `max_detections` clusters per cycle (125 in nuScenes files), the
+near list first, then the far list with what is left, each list keeping its strongest clusters. The shared real
+pcds show this layout: ids 0..k-1 are near-scan clusters (|azimuth| up to 64 deg, range up to 128 m, sorted by
+range), then the far list (|azimuth| <= 12 deg, out to 222 m, sorted by range): 73 + 52, 89 + 36 and 125 + 0
+clusters, always 125 in all.
 """
 from __future__ import annotations
 
@@ -22,29 +24,47 @@ def range_azimuth(points_radar_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.hypot(p[:, 0], p[:, 1]), np.arctan2(p[:, 1], p[:, 0])
 
 
-def beam_gain_db(range_m: np.ndarray, azimuth_rad: np.ndarray, radar: RadarConfig) -> np.ndarray:
-    """(N,) best two-way gain in dB over the zones containing each point; -inf outside all zones or below min range."""
+def elevation_rad(points_radar_m: np.ndarray) -> np.ndarray:
+    """(N,) elevation in rad above the radar's horizontal boresight plane of (N, 3) radar-frame points."""
+    p = np.asarray(points_radar_m, dtype=float)
+    return np.arctan2(p[:, 2], np.hypot(p[:, 0], p[:, 1]))
+
+
+def _in_elevation(zone, elevation: np.ndarray | None) -> np.ndarray | bool:
+    return True if elevation is None else np.degrees(np.abs(elevation)) <= zone.elevation_half_angle_deg
+
+
+def _zones(radar: RadarConfig, scan: str | None):
+    """(index, zone) of the zones of `scan` (None: every zone)."""
+    return [(k, z) for k, z in enumerate(radar.fov_zones) if scan is None or z.scan == scan]
+
+
+def beam_gain_db(range_m: np.ndarray, azimuth_rad: np.ndarray, radar: RadarConfig,
+                 elevation: np.ndarray | None = None, scan: str | None = None) -> np.ndarray:
+    """(N,) best two-way gain in dB over the zones (of `scan`, None: of all scans) containing each point; -inf
+    outside them or below min range. `elevation` (N,) rad, None: points on the boresight plane."""
     gain = np.full(len(range_m), -np.inf)
     az_deg = np.degrees(np.abs(azimuth_rad))
-    for zone in radar.fov_zones:
-        inside = (az_deg <= zone.half_angle_deg) & (range_m <= zone.max_range_m)
+    for _, zone in _zones(radar, scan):
+        inside = (az_deg <= zone.half_angle_deg) & (range_m <= zone.max_range_m) & _in_elevation(zone, elevation)
         g = zone.gain_db - radar.beam_edge_loss_db * (az_deg / zone.half_angle_deg) ** 2
         gain = np.where(inside, np.maximum(gain, g), gain)
     gain[range_m < radar.min_range_m] = -np.inf
     return gain
 
 
-def beam(range_m: np.ndarray, azimuth_rad: np.ndarray, radar: RadarConfig) -> tuple[np.ndarray, np.ndarray,
-                                                                                    np.ndarray]:
-    """Main-lobe or side-lobe gain of each point: (N,) gain in dB (-inf where neither), (N,) bool side lobe only,
-    (N,) index of the zone that gives the gain (-1 for none). The main lobe is `beam_gain_db`; a side lobe counts
-    only where no main lobe does."""
+def beam(range_m: np.ndarray, azimuth_rad: np.ndarray, radar: RadarConfig, elevation: np.ndarray | None = None,
+         scan: str | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Main-lobe or side-lobe gain of each point in the zones of `scan` (None: of all scans): (N,) gain in dB (-inf
+    where neither), (N,) bool side lobe only, (N,) index into `fov_zones` of the zone that gives the gain (-1 for
+    none). The main lobe is `beam_gain_db`; a side lobe counts only where no main lobe does (azimuth side lobes,
+    inside the zone's elevation beam). `elevation` (N,) rad, None: points on the boresight plane."""
     n = len(range_m)
     best, zone_of = np.full(n, -np.inf), np.full(n, -1)
     side, side_zone = np.full(n, -np.inf), np.full(n, -1)
     az_deg = np.degrees(np.abs(azimuth_rad))
-    for k, zone in enumerate(radar.fov_zones):
-        in_range = range_m <= zone.max_range_m
+    for k, zone in _zones(radar, scan):
+        in_range = (range_m <= zone.max_range_m) & _in_elevation(zone, elevation)
         ratio = az_deg / zone.half_angle_deg
         g = zone.gain_db - radar.beam_edge_loss_db * np.minimum(ratio, 1.0) ** 2
         inside = in_range & (ratio <= 1.0) & (g > best)
@@ -85,8 +105,9 @@ def detection_probability(snr_db_values: np.ndarray, false_alarm_probability: fl
 
 
 def detect(snr_db_values: np.ndarray, radar: RadarConfig, rng: np.random.Generator) -> np.ndarray:
-    """(N,) bool: which points the detector reports this sweep."""
-    return rng.random(len(snr_db_values)) < detection_probability(snr_db_values, radar.false_alarm_probability)
+    """(N,) bool: which points the detector reports this sweep (never one outside the beam: SNR -inf)."""
+    snr = np.asarray(snr_db_values, dtype=float)
+    return (rng.random(len(snr)) < detection_probability(snr, radar.false_alarm_probability)) & np.isfinite(snr)
 
 
 def strongest(snr_db_values: np.ndarray, max_detections: int) -> np.ndarray:
@@ -95,3 +116,34 @@ def strongest(snr_db_values: np.ndarray, max_detections: int) -> np.ndarray:
         return np.arange(len(snr_db_values))
     order = np.lexsort((np.arange(len(snr_db_values)), -np.asarray(snr_db_values)))
     return np.sort(order[:max_detections])
+
+
+def capped_lists(list_index: np.ndarray, snr_db_values: np.ndarray, max_detections: int) -> np.ndarray:
+    """Indices kept by the cluster cap over the scans' lists (`list_index` (N,): 0 for the first list of
+    `RadarConfig.scan_order`, 1 for the next...): the first list is filled first with its strongest clusters, the
+    next ones get what is left of `max_detections`. Ascending."""
+    keep, left = [], max_detections
+    for k in np.unique(list_index):
+        rows = np.flatnonzero(list_index == k)
+        chosen = rows[strongest(snr_db_values[rows], left)] if left > 0 else rows[:0]
+        keep.append(chosen)
+        left -= len(chosen)
+    return np.sort(np.concatenate(keep)) if keep else np.zeros(0, dtype=int)
+
+
+def resolved_peaks(range_m: np.ndarray, azimuth_rad: np.ndarray, radial_velocity_mps: np.ndarray,
+                   snr_db_values: np.ndarray, range_cell_m: np.ndarray, azimuth_cell_rad: np.ndarray,
+                   doppler_cell_mps: float) -> np.ndarray:
+    """(N,) bool: the detection is a peak of its own, i.e. no stronger detection lies within one resolution cell
+    of it in range, azimuth and radial velocity at once (its own scan's cells, (N,) arrays). Scatterers that share
+    a range-Doppler-azimuth cell give one peak, so one cluster: the strongest's (ties broken by index)."""
+    n = len(range_m)
+    if n < 2:
+        return np.ones(n, dtype=bool)
+    same = (np.abs(range_m[:, None] - range_m[None, :]) < range_cell_m[:, None])
+    same &= np.abs(azimuth_rad[:, None] - azimuth_rad[None, :]) < azimuth_cell_rad[:, None]
+    same &= np.abs(radial_velocity_mps[:, None] - radial_velocity_mps[None, :]) < doppler_cell_mps
+    idx = np.arange(n)
+    stronger = (snr_db_values[None, :] > snr_db_values[:, None]) | (
+        (snr_db_values[None, :] == snr_db_values[:, None]) & (idx[None, :] < idx[:, None]))
+    return ~(same & stronger).any(axis=1)

@@ -8,10 +8,12 @@ within `interference_cells` cells in both range and azimuth: a windowed FFT peak
 cells (Hann), so a second peak closer than that shifts or masks it.
 - invalid_state, first match: side-lobe cluster 0x07 (outside the field of view); recognised mirror 0x06; an
   unresolved neighbour stronger by more than `child_margin_db` 0x09 (high child probability); an unresolved stronger
-  neighbour 0x0b (no local maximum); RCS below `low_rcs_threshold_dbsm` 0x04 (valid, low RCS); unresolved neighbours
-  all weaker 0x10 (high multi-target probability); else 0x00 valid. So crowded scenes (facades, rows of parked cars,
+  neighbour 0x0b (no local maximum); RCS below `low_rcs_threshold_dbsm` 0x04 (valid, low RCS); a near-scan cluster
+  beyond `near_far_range_flag_m` inside the far beam 0x0f (valid cluster above 95 m in near range: real near lists
+  flag 8 of their 15 such clusters, and hardly any outside the far beam); unresolved neighbours (of the same
+  scan) all weaker 0x10 (high multi-target probability); else 0x00 valid. So crowded scenes (facades, rows of parked cars,
   guardrails) give many flagged clusters and the devkit's default filter (invalid_state 0) keeps isolated, strong ones.
-- pdh0 (false-alarm probability class) follows the state: 1 (< 25 %) for valid clean clusters (0x00, 0x10), 3 (75 %)
+- pdh0 (false-alarm probability class) follows the state: 1 (< 25 %) for valid clean clusters (0x00, 0x0f, 0x10), 3 (75 %)
   for weak or secondary ones (0x04, 0x09, 0x0b), 6 (99.9 %) for invalid ones (0x06, 0x07).
 - ambig_state: 0 (invalid) for invalid clusters; else 1 (ambiguous: the staggered-ramp Doppler resolution failed)
   with probability exp(-SNR / ambiguity_snr), SNR linear and at least the detector's threshold; else 3.
@@ -50,9 +52,10 @@ RADAR_DTYPE = np.dtype([(name, "<" + t) for name, t in PCD_FIELDS])
 
 DYN_MOVING, DYN_STATIONARY, DYN_ONCOMING, DYN_CANDIDATE = 0, 1, 2, 3
 DYN_UNKNOWN, DYN_CROSSING_STATIONARY, DYN_CROSSING_MOVING, DYN_STOPPED = 4, 5, 6, 7
-VALID, LOW_RCS, MIRROR, OUTSIDE_FOV, CHILD, NO_LOCAL_MAX, MULTI_TARGET = 0x00, 0x04, 0x06, 0x07, 0x09, 0x0B, 0x10
+VALID, LOW_RCS, MIRROR, OUTSIDE_FOV, CHILD, NO_LOCAL_MAX = 0x00, 0x04, 0x06, 0x07, 0x09, 0x0B
+FAR_IN_NEAR, MULTI_TARGET = 0x0F, 0x10
 INVALID_STATES = (MIRROR, OUTSIDE_FOV)
-_PDH0 = {VALID: 1, MULTI_TARGET: 1, LOW_RCS: 3, CHILD: 3, NO_LOCAL_MAX: 3, MIRROR: 6, OUTSIDE_FOV: 6}
+_PDH0 = {VALID: 1, MULTI_TARGET: 1, FAR_IN_NEAR: 1, LOW_RCS: 3, CHILD: 3, NO_LOCAL_MAX: 3, MIRROR: 6, OUTSIDE_FOV: 6}
 _PDH0_LUT = np.zeros(32, dtype=np.int8)
 _PDH0_LUT[list(_PDH0)] = list(_PDH0.values())
 _RMS_MIN, _RMS_MAX, _RMS_CODES = 0.005, 10.0, 30
@@ -108,12 +111,16 @@ def unresolved_neighbours(range_m: np.ndarray, azimuth_rad: np.ndarray, range_ce
 
 
 def invalid_states(snr_db: np.ndarray, rcs_dbsm: np.ndarray, neighbours: np.ndarray, sidelobe: np.ndarray,
-                   recognised_mirror: np.ndarray, radar: RadarConfig) -> np.ndarray:
-    """(N,) int8 invalid_state by the first matching rule of the module docstring."""
+                   recognised_mirror: np.ndarray, radar: RadarConfig, far_in_near: np.ndarray | None = None
+                   ) -> np.ndarray:
+    """(N,) int8 invalid_state by the first matching rule of the module docstring (`far_in_near`: near-scan
+    clusters beyond `near_far_range_flag_m`)."""
     stronger = np.where(neighbours, snr_db[None, :] - snr_db[:, None], -np.inf).max(axis=1, initial=-np.inf)
     state = np.full(len(snr_db), VALID, dtype=np.int8)
+    far_in_near = np.zeros(len(snr_db), dtype=bool) if far_in_near is None else np.asarray(far_in_near, bool)
     rules = [  # lowest priority first: later rules overwrite
         (neighbours.any(axis=1), MULTI_TARGET),
+        (far_in_near, FAR_IN_NEAR),
         (rcs_dbsm < radar.low_rcs_threshold_dbsm, LOW_RCS),
         (stronger > 0.0, NO_LOCAL_MAX),
         (stronger > radar.child_margin_db, CHILD),
@@ -172,8 +179,12 @@ def build_fields(
     snr = np.asarray(snr_db, dtype=float)
     mirror = (kind == KIND_GHOST) & (rng.random(n) < radar.ghost_invalid_probability)
     reach = radar.interference_cells
+    scan = np.array([z.scan for z in zones])[zone]
     neighbours = unresolved_neighbours(r, az, reach * range_cell, reach * azimuth_cell)
-    state = invalid_states(snr, measured.rcs_dbsm, neighbours, np.asarray(sidelobe, bool), mirror, radar)
+    neighbours &= scan[:, None] == scan[None, :]  # the two scans' lists are detected apart
+    far_half_angle = max((z.half_angle_deg for z in zones if z.scan == "far"), default=0.0)
+    far_in_near = (scan == "near") & (r > radar.near_far_range_flag_m) & (np.degrees(np.abs(az)) <= far_half_angle)
+    state = invalid_states(snr, measured.rcs_dbsm, neighbours, np.asarray(sidelobe, bool), mirror, radar, far_in_near)
     out["invalid_state"] = state
     out["pdh0"] = _PDH0_LUT[state]
     invalid = np.isin(state, INVALID_STATES)

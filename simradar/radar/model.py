@@ -3,12 +3,15 @@
 Steps (global frame unless named): 1. sensor pose and velocity from the ego and the mount; 2. scatterers on
 vehicles and scenery (building facades get their own point budget, facades and kerbs a weak aspect loss; scenery
 boxes that cannot reach a FOV zone or its side lobes are culled first); 3. FOV zones and side lobes in the radar
-frame; 4. 3D line of sight through vehicle bodies (above their ground clearance): hidden vehicle points may return
-under the blocker (kind 4), hidden scenery is dropped; 5. exact Doppler; 6. radar
-equation with the two-ray ground multipath factor + Swerling I; 7. multipath ghosts of vehicle detections mirrored
-across guardrails and building facades (`RoadGeometry.wall_lines_global_m`), false alarms; 8. the cluster cap: the
-strongest `max_detections` (see `detection.strongest`); 9. noise, quantisation and ARS 408 fields (quality states
-from SNR, RCS, side lobe and unresolved neighbours, `fields.py`), detections sorted by measured range, ids 0..N-1.
+frame, azimuth and elevation; 4. 3D line of sight through vehicle bodies (above their ground clearance): a hidden
+point, on a vehicle or on scenery, may return under the blocker (kind 4), else it is dropped. Then, once per scan
+(far and near: each has its own detector and cluster list, so a target inside both is reported twice): 5. exact
+Doppler; 6. radar equation with the two-ray ground multipath factor + Swerling I; 7. multipath ghosts of vehicle
+detections mirrored across guardrails and building facades (`RoadGeometry.wall_lines_global_m`), false alarms;
+8. one cluster per resolved range-azimuth-Doppler peak. The cluster cap over the lists, near first
+(`detection.capped_lists`); 9. noise, quantisation and ARS 408 fields (quality states from SNR, RCS, side lobe,
+near-scan range and unresolved neighbours of the same scan, `fields.py`); the lists one after the other (near,
+far), each sorted by measured range, ids 0..N-1, as in real nuScenes pcds.
 """
 from __future__ import annotations
 
@@ -48,6 +51,7 @@ class RadarSweep:
     body_velocity_global_mps: np.ndarray  # (N, 3) velocity of the body's box centre (ghost: mirrored; clutter 0)
     body_yaw_rate_radps: np.ndarray  # (N,) yaw rate of the body (ghost: mirrored sense; clutter 0)
     snr_db: np.ndarray  # (N,) mean SNR of the detection from the radar equation
+    scan_index: np.ndarray  # (N,) int8 index into `RadarConfig.scan_order` of the scan (cluster list) that saw it
     sensor_position_global_m: np.ndarray  # (3,)
     sensor_yaw_global_rad: float
     sensor_velocity_global_mps: np.ndarray  # (3,) velocity of the radar itself, including omega_ego x r
@@ -138,16 +142,31 @@ def _ghosts(pts: _Points, snapshot: WorldSnapshot, radar: RadarConfig, s_pos: np
     return ghosts.take(seen), g_snr[seen]
 
 
-def _clutter(radar: RadarConfig, radar_to_global, s_pos: np.ndarray, rng):
-    """False alarms: their point velocity is chosen so that its radial part is the apparent compensated one."""
-    cl = artefacts.clutter(radar, rng)
+def _clutter(radar: RadarConfig, radar_to_global, s_pos: np.ndarray, scan: str, rng):
+    """False alarms of one scan: their point velocity is chosen so that its radial part is the apparent compensated
+    one."""
+    cl = artefacts.clutter(radar, rng, scan)
     pos = radar_to_global.apply(cl.position_radar_m)
     vel = doppler.line_of_sight(pos, s_pos) * cl.radial_velocity_comp_mps[:, None]
     k = len(pos)
     points = _Points(pos, vel, np.zeros((k, 3)), np.zeros(k), cl.rcs_dbsm, np.full(k, KIND_CLUTTER, np.uint8),
                      np.full(k, -1))
     r, az = detection.range_azimuth(cl.position_radar_m)
-    return points, detection.snr_db(cl.rcs_dbsm, r, detection.beam_gain_db(r, az, radar), radar)
+    return points, detection.snr_db(cl.rcs_dbsm, r, detection.beam_gain_db(r, az, radar, scan=scan), radar)
+
+
+def _one_cluster_per_cell(points: _Points, snr: np.ndarray, radar: RadarConfig, global_to_radar, s_pos, s_vel,
+                          scan: str) -> np.ndarray:
+    """(N,) bool: the detections of one scan that are peaks of their own (`detection.resolved_peaks`, the scan's
+    resolution cells); all of them when `radar.resolve_peaks` is off."""
+    if not radar.resolve_peaks:
+        return np.ones(len(snr), dtype=bool)
+    p_radar = global_to_radar.apply(points.position_global_m)
+    rr, aa = detection.range_azimuth(p_radar)
+    zone = np.clip(detection.beam(rr, aa, radar, detection.elevation_rad(p_radar), scan)[2], 0, None)
+    v_rel = doppler.radial_velocity_mps(points.position_global_m, points.point_velocity_global_mps, s_pos, s_vel)
+    cells = np.array([[z.range_resolution_m, np.radians(z.azimuth_resolution_deg)] for z in radar.fov_zones])
+    return detection.resolved_peaks(rr, aa, v_rel, snr, cells[zone, 0], cells[zone, 1], radar.doppler_resolution_mps)
 
 
 def simulate_sweep(snapshot: WorldSnapshot, radar: RadarConfig, rng: np.random.Generator) -> RadarSweep:
@@ -162,46 +181,55 @@ def simulate_sweep(snapshot: WorldSnapshot, radar: RadarConfig, rng: np.random.G
 
     # 2-3. scatterers inside the field of view.
     pts = _surface_points(snapshot, radar, s_pos, global_to_radar, rng)
-    r, az = detection.range_azimuth(global_to_radar.apply(pts.position_global_m))
-    pts = pts.take(np.isfinite(detection.beam(r, az, radar)[0]))
+    p_radar = global_to_radar.apply(pts.position_global_m)
+    r, az = detection.range_azimuth(p_radar)
+    pts = pts.take(np.isfinite(detection.beam(r, az, radar, detection.elevation_rad(p_radar))[0]))
 
-    # 4. line of sight; under-body returns of hidden vehicle points.
+    # 4. line of sight; under-body returns of hidden points (vehicles and scenery alike: the path under the blocker
+    #    does not depend on what stands behind it).
     own = np.where(pts.kind == KIND_VEHICLE, pts.body, -1)
     hidden = visibility.hidden_by_vehicles(pts.position_global_m, own, s_pos, snapshot.vehicles,
                                           radar.vehicle_ground_clearance_m)
-    underbody = hidden & (pts.kind == KIND_VEHICLE) & (rng.random(len(hidden)) < radar.underbody_probability)
+    underbody = hidden & (rng.random(len(hidden)) < radar.underbody_probability)
     kind = np.where(underbody, KIND_UNDERBODY, pts.kind).astype(np.uint8)
     rcs = np.where(underbody, pts.rcs_dbsm - radar.underbody_loss_db, pts.rcs_dbsm)
     pts = _Points(pts.position_global_m, pts.point_velocity_global_mps, pts.body_velocity_global_mps,
                   pts.body_yaw_rate_radps, rcs, kind, pts.body).take(~hidden | underbody)
 
-    # 5-6. radar equation (main or side lobe, two-ray ground factor) and detection of surface points.
-    def snr_of(points: _Points) -> np.ndarray:
-        rr, aa = detection.range_azimuth(global_to_radar.apply(points.position_global_m))
+    # 5-8, scan by scan (each has its own detector and cluster list): radar equation (main or side lobe, elevation
+    # beam, two-ray ground factor) and detection of the surface points; multipath ghosts of its vehicle detections;
+    # false alarms; one cluster per resolved peak. Then the cap over the lists (near first).
+    def snr_of(points: _Points, scan: str) -> np.ndarray:
+        p = global_to_radar.apply(points.position_global_m)
+        rr, aa = detection.range_azimuth(p)
         ground = detection.ground_multipath_db(rr, float(s_pos[2]), points.position_global_m[:, 2], radar)
-        return detection.snr_db(points.rcs_dbsm, rr, detection.beam(rr, aa, radar)[0] + ground, radar)
+        gain = detection.beam(rr, aa, radar, detection.elevation_rad(p), scan)[0]
+        return detection.snr_db(points.rcs_dbsm, rr, gain + ground, radar)
 
-    snr = snr_of(pts)
-    seen = detection.detect(snr, radar, rng)
-    pts, snr = pts.take(seen), snr[seen]
+    lists, list_snr, list_index = [], [], []
+    for k, scan in enumerate(radar.scan_order):
+        snr = snr_of(pts, scan)
+        seen = detection.detect(snr, radar, rng)
+        found, found_snr = pts.take(seen), snr[seen]
+        ghosts, g_snr = _ghosts(found, snapshot, radar, s_pos, lambda g: snr_of(g, scan), rng)
+        clutter, c_snr = _clutter(radar, radar_to_global, s_pos, scan, rng)
+        found = _Points.concatenate([found, ghosts, clutter])
+        found_snr = np.r_[found_snr, g_snr, c_snr]
+        peak = _one_cluster_per_cell(found, found_snr, radar, global_to_radar, s_pos, s_vel, scan)
+        lists.append(found.take(peak))
+        list_snr.append(found_snr[peak])
+        list_index.append(np.full(int(peak.sum()), k))
+    allp, all_snr, list_index = _Points.concatenate(lists), np.concatenate(list_snr), np.concatenate(list_index)
+    keep = detection.capped_lists(list_index, all_snr, radar.max_detections)
+    allp, all_snr, list_index = allp.take(keep), all_snr[keep], list_index[keep]
 
-    # 7. multipath ghosts of vehicle detections; false alarms.
-    ghosts, g_snr = _ghosts(pts, snapshot, radar, s_pos, snr_of, rng)
-    clutter, c_snr = _clutter(radar, radar_to_global, s_pos, rng)
-
-    # 8. the strongest detections.
-    allp = _Points.concatenate([pts, ghosts, clutter])
-    all_snr = np.r_[snr, g_snr, c_snr]
-    keep = detection.strongest(all_snr, radar.max_detections)
-    allp, all_snr = allp.take(keep), all_snr[keep]
-
-    # 9. truth, measurement, fields; sorted by measured range.
+    # 9. truth, measurement, fields; the lists in scan order, each sorted by measured range.
     pos_radar = global_to_radar.apply(allp.position_global_m)
     v_rel = doppler.radial_velocity_mps(allp.position_global_m, allp.point_velocity_global_mps, s_pos, s_vel)
     v_comp = doppler.radial_velocity_mps(allp.position_global_m, allp.point_velocity_global_mps, s_pos, np.zeros(3))
     meas = artefacts.measure(pos_radar, v_rel, allp.rcs_dbsm, radar, rng)
-    order = np.argsort(np.hypot(meas.x_m, meas.y_m), kind="stable")
-    allp, all_snr, pos_radar = allp.take(order), all_snr[order], pos_radar[order]
+    order = np.lexsort((np.hypot(meas.x_m, meas.y_m), list_index))
+    allp, all_snr, pos_radar, list_index = allp.take(order), all_snr[order], pos_radar[order], list_index[order]
     v_rel, v_comp = v_rel[order], v_comp[order]
     meas = artefacts.Measurement(*(getattr(meas, f)[order] for f in artefacts.Measurement.__dataclass_fields__))
 
@@ -213,7 +241,13 @@ def simulate_sweep(snapshot: WorldSnapshot, radar: RadarConfig, rng: np.random.G
     stopped = is_vehicle_body & real_body & (body_speed <= MOVING_SPEED_MPS)
     stopped &= np.array([i not in snapshot.parked_ids for i in ids], dtype=bool)
     rot = global_to_radar.rotation
-    _, sidelobe, zone = detection.beam(*detection.range_azimuth(pos_radar), radar)
+    r_true, az_true = detection.range_azimuth(pos_radar)
+    zone, sidelobe = np.full(len(allp.kind), -1), np.zeros(len(allp.kind), dtype=bool)
+    for k, scan in enumerate(radar.scan_order):
+        rows = list_index == k
+        _, side_k, zone_k = detection.beam(r_true[rows], az_true[rows], radar, detection.elevation_rad(pos_radar[rows]),
+                                           scan)
+        zone[rows], sidelobe[rows] = zone_k, side_k
     pcd = fields.build_fields(meas, allp.kind, all_snr, sidelobe & (allp.kind != KIND_CLUTTER), zone, rot @ s_vel,
                               allp.point_velocity_global_mps @ rot.T, stopped, radar, rng)
     instance = np.where(is_vehicle_body & real_body, ids, "").astype(str)
@@ -224,7 +258,7 @@ def simulate_sweep(snapshot: WorldSnapshot, radar: RadarConfig, rng: np.random.G
         kind=allp.kind.astype(np.uint8), instance_token=instance, body_id=body_id,
         moving=body_speed > MOVING_SPEED_MPS, point_velocity_global_mps=allp.point_velocity_global_mps,
         body_velocity_global_mps=allp.body_velocity_global_mps, body_yaw_rate_radps=allp.body_yaw_rate_radps,
-        snr_db=all_snr, sensor_position_global_m=s_pos,
+        snr_db=all_snr, scan_index=list_index.astype(np.int8), sensor_position_global_m=s_pos,
         sensor_yaw_global_rad=float(np.arctan2(radar_to_global.rotation[1, 0], radar_to_global.rotation[0, 0])),
         sensor_velocity_global_mps=s_vel,
     )

@@ -27,7 +27,9 @@ def test_ghosts_lie_mirrored_across_the_guardrail():
     cfg = RadarConfig(**{**QUIET, "ghost_probability": 1.0, "ghost_loss_db": 0.0})
     sw = simulate_sweep(snapshot(ego(v), car, guardrails=RAIL), cfg, np.random.default_rng(0))
     ghost = sw.kind == KIND_GHOST
-    assert ghost.sum() == (sw.kind == KIND_VEHICLE).sum() > 0
+    # Every near-scan detection of the car has its ghost; the far beam (+-9 deg) misses the images (13 deg left).
+    near = sw.scan_index == 0
+    assert (ghost & near).sum() == ((sw.kind == KIND_VEHICLE) & near).sum() > 0 and not (ghost & ~near).any()
     g = sw.position_global_m[ghost]
     back = g.copy()
     back[:, 1] = 2 * RAIL_Y_M - g[:, 1]  # mirror back across y = 5

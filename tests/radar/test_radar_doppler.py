@@ -29,7 +29,9 @@ def test_static_posts_in_sweep():
     rows = [dict(id=f"scenery/post/{i}", category="static.post", size=(0.1, 0.1, 1.0), rcs=10.0,
                  center=(MOUNT_X_M + 15 * np.cos(b), 15 * np.sin(b), 0.5)) for i, b in enumerate(bearings)]
     sw = simulate_sweep(snapshot(ego(v), scenery=boxes(rows)), RadarConfig(**QUIET), np.random.default_rng(0))
-    assert len(sw) == len(rows)
+    # The near scan (+-45 deg) sees all five, the far scan (+-9 deg) the three inside its beam: two cluster lists.
+    np.testing.assert_array_equal(sw.scan_index, [0] * 5 + [1] * 3)
+    assert sorted(sw.body_id[sw.scan_index == 1]) == [f"scenery/post/{i}" for i in (1, 2, 3)]
     d = sw.position_global_m - np.array([MOUNT_X_M, 0.0, 0.5])
     cos_theta = d[:, 0] / np.linalg.norm(d, axis=1)
     np.testing.assert_allclose(sw.radial_velocity_mps, -v * cos_theta, atol=1e-9)

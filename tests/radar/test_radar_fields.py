@@ -75,9 +75,12 @@ def test_default_devkit_filters_drop_mostly_what_is_not_a_clean_return():
     kind = np.concatenate([s.kind for s in sweeps])
     kept = (f["invalid_state"] == 0) & (f["ambig_state"] == 3) & (f["dyn_prop"] <= 6)
     artefact = np.isin(kind, [KIND_CLUTTER, KIND_GHOST])
-    isolated_strong = np.concatenate([_isolated(s.fields) & (s.fields["rcs"] >= 3.0) & (s.snr_db > 25.0)
-                                      & (np.abs(np.degrees(np.arctan2(s.fields["y"], s.fields["x"]))) < 8.0)
-                                      for s in sweeps])
+    far_in_near = [(s.scan_index == 0) & (np.hypot(s.fields["x"], s.fields["y"]) > 95.0) for s in sweeps]  # 0x0f
+    isolated_strong = np.concatenate([_isolated(s.fields, s.scan_index) & (s.fields["rcs"] >= 3.0) & (s.snr_db > 25.0)
+                                      & (np.abs(np.degrees(np.arctan2(s.fields["y"], s.fields["x"]))) < 8.0) & ~late
+                                      for s, late in zip(sweeps, far_in_near)])
+    assert np.all(np.concatenate([s.fields["invalid_state"][late & (s.fields["invalid_state"] < 0x09)]
+                                  for s, late in zip(sweeps, far_in_near)]) == 0x0F)
     clean = isolated_strong & ~artefact
     assert clean.sum() > 30 and artefact.sum() > 30
     assert kept[clean].mean() > 0.85  # clean returns survive
@@ -85,11 +88,13 @@ def test_default_devkit_filters_drop_mostly_what_is_not_a_clean_return():
     assert set(f["is_quality_valid"]) == {1}
 
 
-def _isolated(f: np.ndarray) -> np.ndarray:
-    """(N,) no other cluster within 4 m and 4 deg: in the far beam (|az| < 9 deg, whose scan wins there) wider than
-    two resolution cells (2 x 1.79 m, 2 x 1.6 deg)."""
+def _isolated(f: np.ndarray, scan_index: np.ndarray) -> np.ndarray:
+    """(N,) no other cluster of the same scan's list within 4 m and 4 deg (far list) or 8 deg (near list): wider than
+    the 1.6 resolution cells within which the sensor flags neighbours (far 2.9 m, 2.6 deg; near 0.6 m, 7.2 deg)."""
     r, az = np.hypot(f["x"], f["y"]), np.arctan2(f["y"], f["x"])
-    close = (np.abs(r[:, None] - r[None]) < 4.0) & (np.abs(az[:, None] - az[None]) < np.radians(4.0))
+    window = np.radians(np.where(scan_index == 0, 8.0, 4.0))
+    close = (np.abs(r[:, None] - r[None]) < 4.0) & (np.abs(az[:, None] - az[None]) < window[:, None])
+    close &= scan_index[:, None] == scan_index[None, :]
     return close.sum(axis=1) == 1
 
 
@@ -131,3 +136,22 @@ def test_rms_codes_grow_as_the_snr_falls():
     assert np.all(np.diff(out["x_rms"]) >= 0) and out["x_rms"][-1] > out["x_rms"][0]
     assert out["x_rms"][2] == out["x_rms"][3]
     assert set(out["vy_rms"]) == {cfg.lateral_velocity_rms_code}
+
+
+def test_near_scan_clusters_beyond_95_m_in_the_far_beam_are_flagged_0x0f():
+    """Posts at 110 m: on boresight the near scan flags its cluster 0x0f (valid, above 95 m in near range) and the
+    far scan reports it valid; at 20 deg only the near scan sees it, unflagged (0x0f stands inside the far beam)."""
+    from simradar.radar.config import FovZone
+
+    zones = (FovZone(half_angle_deg=9.0, max_range_m=250.0, scan="far"),
+             FovZone(half_angle_deg=45.0, max_range_m=128.0, gain_db=-10.0, range_resolution_m=0.39,
+                     azimuth_resolution_deg=4.5, scan="near"))
+    cfg = RadarConfig(**{**QUIET, "fov_zones": zones, "dyn_prop_error_rate": 0.0})
+    posts = boxes([dict(id=f"scenery/post/{i}", category="static.post", size=(0.1, 0.1, 1.0), rcs=20.0,
+                        center=(3.412 + 110.0 * np.cos(b), 110.0 * np.sin(b), 0.5))
+                   for i, b in enumerate(np.radians([0.0, 20.0]))])
+    sw = simulate_sweep(snapshot(ego(10.0), scenery=posts), cfg, np.random.default_rng(0))
+    state = {(int(k), b): int(s) for k, b, s in zip(sw.scan_index, sw.body_id, sw.fields["invalid_state"])}
+    assert state == {(0, "scenery/post/0"): fields.FAR_IN_NEAR, (0, "scenery/post/1"): fields.VALID,
+                     (1, "scenery/post/0"): fields.VALID}
+    assert set(sw.fields["pdh0"]) == {1}

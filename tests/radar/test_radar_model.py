@@ -24,7 +24,10 @@ def test_truth_is_aligned_and_sorted():
         assert getattr(sw, name).shape == (n,)
     assert sw.kind.dtype == np.uint8 and sw.moving.dtype == bool
     np.testing.assert_array_equal(sw.fields["id"], np.arange(n))
-    assert np.all(np.diff(np.hypot(sw.fields["x"], sw.fields["y"])) >= 0)
+    # The near list, then the far list, each sorted by measured range (the real pcd layout).
+    assert np.all(np.diff(sw.scan_index) >= 0) and set(sw.scan_index) == {0, 1}
+    for k in (0, 1):
+        assert np.all(np.diff(np.hypot(sw.fields["x"], sw.fields["y"])[sw.scan_index == k]) >= 0)
     # Measured positions stay close to the truth (range noise 0.1 m, azimuth 0.3 deg, 0.2 m quantisation).
     r = np.linalg.norm(sw.position_radar_m[:, :2], axis=1)
     err = np.hypot(sw.fields["x"] - sw.position_radar_m[:, 0], sw.fields["y"] - sw.position_radar_m[:, 1])

@@ -9,7 +9,7 @@ from simradar.config import load_sim_config
 from simradar.radar import artefacts
 from simradar.radar.config import RadarConfig
 from simradar.radar.model import simulate_sweep
-from simradar.world import KIND_CLUTTER, KIND_SCENERY
+from simradar.world import KIND_CLUTTER, KIND_SCENERY, KIND_UNDERBODY
 from test_radar_doppler import QUIET
 
 CONFIGS = Path(__file__).resolve().parents[2] / "configs"
@@ -18,11 +18,18 @@ FURNITURE = ("kerb", "tree", "bin", "hydrant", "bollard", "railing")  # scenery/
 
 def test_false_alarm_rate_is_pfa_times_the_rigs_range_azimuth_cells():
     radar = load_sim_config(CONFIGS / "sim" / "urban.yaml").rig.radar
-    # ARS 408-21 zones of the rig: (max range / range cell) x (full width / azimuth cell), by hand.
-    cells = 250.0 / 1.79 * 18.0 / 1.6 + 70.0 / 0.39 * 90.0 / 4.5 + 20.0 / 0.39 * 120.0 / 12.3
-    assert cells == pytest.approx(5661.3, abs=0.1)
-    assert artefacts.false_alarm_rate_per_sweep(radar) == pytest.approx(1e-6 * cells, rel=1e-9)
-    assert artefacts.false_alarm_rate_per_sweep(radar.model_copy(update={"clutter_rate_per_sweep": 7.0})) == 7.0
+    # ARS 408-21 zones of the rig: (range gate / range cell) x (full width / azimuth cell), by hand; far scan one zone,
+    # near scan two (its +-45 deg and +-60 deg patterns, one 128 m gate).
+    far = 250.0 / 1.79 * 18.0 / 1.6
+    near = 128.0 / 0.39 * 90.0 / 4.5 + 128.0 / 0.39 * 120.0 / 12.3
+    assert far + near == pytest.approx(11337.4, abs=0.1)
+    assert artefacts.false_alarm_rate_per_sweep(radar) == pytest.approx(1e-6 * (far + near), rel=1e-9)
+    assert artefacts.false_alarm_rate_per_sweep(radar, "far") == pytest.approx(1e-6 * far, rel=1e-9)
+    assert artefacts.false_alarm_rate_per_sweep(radar, "near") == pytest.approx(1e-6 * near, rel=1e-9)
+    fixed = radar.model_copy(update={"clutter_rate_per_sweep": 7.0})
+    assert artefacts.false_alarm_rate_per_sweep(fixed) == 7.0
+    assert artefacts.false_alarm_rate_per_sweep(fixed, "far") + artefacts.false_alarm_rate_per_sweep(fixed, "near") \
+        == pytest.approx(7.0, rel=1e-12)
 
 
 def test_false_alarms_sit_just_above_the_threshold():
@@ -49,11 +56,11 @@ def urban_sweeps():
     from simradar.export.visibility import radar_points_visible
     from simradar.generate import scene_traffic
 
-    cfg = load_sim_config(CONFIGS / "sim" / "urban.yaml", ["scene_seconds=3.0"])
+    cfg = load_sim_config(CONFIGS / "sim" / "urban.yaml", ["scene_seconds=6.0"])
     traffic = scene_traffic(cfg, 0)
     rng = np.random.default_rng(0)
     out = []
-    for t_us in (0, 1_000_000, 2_000_000):
+    for t_us in range(0, 6_000_000, 1_000_000):
         snap = traffic.snapshot(cfg.export.start_timestamp_us + t_us)  # scene 0 starts there
         sweep = simulate_sweep(snap, cfg.rig.radar, rng)
         index = {b: i + 1 for i, b in enumerate(snap.all_boxes.ids)}
@@ -70,7 +77,8 @@ def test_street_furniture_gives_visible_scenery_returns(urban_sweeps):
     for sweep, visible in urban_sweeps:
         kind_of = np.array([b.split("/")[1] if b.startswith("scenery/") else "" for b in sweep.body_id])
         on = np.isin(kind_of, FURNITURE)
-        assert np.all(sweep.kind[on] == KIND_SCENERY)
+        assert np.all((sweep.kind[on] == KIND_SCENERY) | (sweep.kind[on] == KIND_UNDERBODY))  # seen, or under a car
+        assert np.all(sweep.instance_token[on] == "")
         furniture += on.sum()
         visible_furniture += (on & visible).sum()
         assert not np.any(visible[sweep.kind == KIND_CLUTTER])

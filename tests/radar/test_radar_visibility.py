@@ -1,4 +1,4 @@
-"""BEV line of sight: hidden vehicles come back only as under-body returns; hidden scenery is dropped."""
+"""3D line of sight: points hidden by a vehicle, on vehicles or on scenery, come back only as under-body returns."""
 import numpy as np
 from radar_scenes import TRUCK_WLH_M, boxes, ego, snapshot
 
@@ -33,7 +33,9 @@ def test_car_behind_truck_gives_only_underbody_returns():
     car_kinds = np.concatenate([s.kind[s.body_id == "car"] for s in sweeps])
     assert len(car_kinds) > 0 and set(car_kinds) == {KIND_UNDERBODY}
     assert all(set(s.kind[s.body_id == "truck"]) == {KIND_VEHICLE} for s in sweeps)
-    assert not any("scenery/post/0" in s.body_id for s in sweeps)  # hidden scenery is dropped
+    post = np.concatenate([s.kind[s.body_id == "scenery/post/0"] for s in sweeps])  # the path under the truck
+    assert len(post) > 0 and set(post) == {KIND_UNDERBODY}                          # serves scenery too
+    assert all(set(s.instance_token[s.body_id == "scenery/post/0"]) <= {""} for s in sweeps)
     # Under-body returns carry the car's true position and velocity.
     s = sweeps[0]
     car = s.body_id == "car"
@@ -45,7 +47,7 @@ def test_car_behind_truck_gives_only_underbody_returns():
 def test_car_behind_truck_is_silent_without_underbody():
     snap, cfg = _truck_and_car(0.0)
     sw = simulate_sweep(snap, cfg, np.random.default_rng(0))
-    assert "car" not in set(sw.body_id) and "truck" in set(sw.body_id)
+    assert "car" not in set(sw.body_id) and "scenery/post/0" not in set(sw.body_id) and "truck" in set(sw.body_id)
 
 
 def test_car_beside_truck_is_seen_directly():
