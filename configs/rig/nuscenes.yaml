@@ -51,7 +51,7 @@ radar:
   resolve_peaks: true  # one cluster per range-azimuth-Doppler cell (the strongest scatterer's)
   doppler_resolution_mps: 0.1
   beam_edge_loss_db: 3.0
-  sidelobe_margin_deg: 5.0
+  sidelobe_margin_deg: 3.5  # real 0x07 clusters: 9.0-12.2 deg (far scan) and 61.7-64.2 deg (near scan)
   sidelobe_loss_db: 6.0
   ground_reflection_coefficient: 0.4
   wavelength_m: 0.0039
