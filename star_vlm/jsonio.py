@@ -1,4 +1,4 @@
-"""JSON for star_vlm: atomic writers for every output (temp file in the same directory, then os.replace, so an
+"""JSON and files for star_vlm: atomic writers for every output (temp file in the same directory, then os.replace, so an
 interrupted run never leaves a half-written file; non-finite floats become null, JSON has no NaN) and one reader
 whose errors name the file."""
 from __future__ import annotations
@@ -23,13 +23,18 @@ def finite_or_none(value: Any) -> Any:
     return value
 
 
-def write_text_atomic(path: str | Path, text: str) -> Path:
+def write_bytes_atomic(path: str | Path, data: bytes) -> Path:
+    """Write `data` to `path` through a temp file in the same directory and os.replace."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     temp = path.with_name(path.name + ".tmp")
-    temp.write_text(text, encoding="utf-8")
+    temp.write_bytes(data)
     os.replace(temp, path)
     return path
+
+
+def write_text_atomic(path: str | Path, text: str) -> Path:
+    return write_bytes_atomic(path, text.encode("utf-8"))
 
 
 def write_json(path: str | Path, value: Any, indent: int | None = 2, sort_keys: bool = True) -> Path:

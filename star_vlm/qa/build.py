@@ -22,10 +22,10 @@ from star_vlm.config import BenchConfig
 from star_vlm.data.loader import SkippedSample, ordered_samples
 from star_vlm.data.tables import open_nuscenes
 from star_vlm.errors import StarVLMError
+from star_vlm.jsonio import write_json
 from star_vlm.outdir import check_out
 from star_vlm.pipeline_run import PipelineRun, scene_groups
 from star_vlm.provenance import provenance
-from star_vlm.qa.images import write_bytes_atomic
 from star_vlm.qa.records import QA_FILES, JsonlWriter
 from star_vlm.qa.shards import ShardResult, ShardTask, run_shards, write_run
 from star_vlm.qa.splits import assign_splits, split_mode
@@ -91,7 +91,7 @@ def build_bench(dataroot: str | Path, version: str, out: str | Path, cfg: BenchC
         "marked_images": "materialized" if materialize else "drawn on read (star_vlm.qa.frames; --materialize)",
         "counts": dict(sorted(counts.items())),
     }
-    write_bytes_atomic(out / SUMMARY_FILE, (json.dumps(summary, indent=2, sort_keys=True) + "\n").encode())
+    write_json(out / SUMMARY_FILE, summary)
     return summary
 
 

@@ -5,7 +5,6 @@ All paths returned are relative to the output directory. Files are written atomi
 """
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import numpy as np
@@ -13,16 +12,10 @@ import numpy as np
 from star_vlm.config import BenchConfig
 from star_vlm.data.loader import SampleError
 from star_vlm.data.records import CameraFrame
+from star_vlm.jsonio import write_bytes_atomic
 from star_vlm.qa.focal import FocalMap, focal_map, resize_to_working
 from star_vlm.qa.jpeg import encode_rgb, read_rgb
 from star_vlm.qa.marker import draw_arrow
-
-
-def write_bytes_atomic(path: Path, data: bytes) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_bytes(data)
-    os.replace(tmp, path)
 
 
 class ImageStore:
