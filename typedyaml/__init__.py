@@ -47,7 +47,10 @@ def _describe(model: type[pydantic.BaseModel], err: dict[str, Any]) -> str:
         return f"unknown key '{key}'; valid keys here: {', '.join(valid)}"
     if err["type"] == "literal_error":
         return f"invalid value for '{key}': {err['msg']}"
-    return f"'{key}': {err['msg']} (got {err.get('input')!r})"
+    got = err.get("input")
+    if isinstance(got, dict):  # a cross-field check of a whole section: its message names the fields
+        return f"'{key}': {err['msg']}"
+    return f"'{key}': {err['msg']} (got {got!r})"
 
 
 def validate(model: type[M], data: Any, source: str) -> M:

@@ -102,3 +102,12 @@ def test_top_level_not_a_mapping_is_named(tmp_path, capsys, text):
     assert _generate(path, tmp_path / "out") == 2
     err = _one_line_error(capsys)
     assert str(path) in err and "mapping" in err
+
+
+def test_a_radar_cross_check_names_the_rig_file_and_its_fields_in_one_short_line(sim_with_rig, tmp_path, capsys):
+    sim, rig = sim_with_rig
+    rig.write_text(RIG + "radar:\n  scan_order: [near]\n")  # the default zones have a far and a near scan
+    assert _generate(sim, tmp_path / "out") == 2
+    err = _one_line_error(capsys)
+    assert f"{rig.resolve()}: 'radar':" in err and "scan_order ['near'] must name each scan" in err
+    assert len(err) < 300  # the message, not a dump of the whole radar section
