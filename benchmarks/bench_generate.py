@@ -24,12 +24,17 @@ totals (total stage time / total JPEG time: the amortised cost). The goal is sen
     simulate_sweep, the sweep's own snapshot (timed again at the same time: the traffic steps a snapshot crosses
     are paid by whichever event comes first, with or without the lidar) and writing its files and rows;
   - the whole `simradar generate` process of one --process-seconds scene per camera frame, in CPU seconds (the
-    wall time too), interpreter start-up (`python -c pass`) taken off (goal <= 6x), and the imports' share.
+    wall time too), interpreter start-up (`python -c pass`) taken off (goal <= 6x), the shares of the imports and
+    of numba's start-up, and the same for the first process on a machine (camera constants not yet on disk).
+Stages and yardstick are timed in the process's CPU seconds (`--clock cpu`, the default; OpenCV's worker threads
+included), so that the other processes of a shared machine do not inflate whatever they interrupt; `--clock wall`
+times them in wall seconds as before.
 Peak memory is measured in fresh processes running `generate()` on a short and a long episode (tracemalloc peak
 and ru_maxrss) to show that it does not grow with the episode length.
 
     python benchmarks/bench_generate.py [--config CFG] [--seconds 10] [--frames N] [--memory-seconds 5 30]
-                                        [--scenarios URBAN.yaml ...] [--process-seconds 8] [--out result.json]
+                                        [--scenarios URBAN.yaml ...] [--process-seconds 8] [--clock cpu|wall]
+                                        [--out result.json]
 """
 from __future__ import annotations
 
@@ -61,7 +66,7 @@ from simradar.generate import STREAM_CAMERA, STREAM_RADAR, generate, scene_plan,
 from simradar.radar.model import simulate_sweep
 from simradar.traffic.simulation import TrafficSimulation
 
-BENCH_SCHEMA_VERSION = 2
+BENCH_SCHEMA_VERSION = 3
 GOAL_SENSOR_RATIO = 2.0
 GOAL_PROCESS_RATIO = 6.0  # whole `simradar generate` process per camera frame, start-up excluded
 GOAL_URBAN_RATIO = 1.5  # urban cost per camera frame / highway's (issue 8)
@@ -89,6 +94,10 @@ WRAPPED = (
 SENSOR_STAGES = ("render", "depth_instance", "radar", "truth")
 WRITE_STAGES = ("write_jpeg", "write_png", "write_pcd", "write_npz", "write_io", "write_tables")
 STAGES = ("traffic", *SENSOR_STAGES, *WRITE_STAGES, "lidar")
+# The clock of the stage timers and the JPEG yardstick (--clock): CPU seconds of the process by default, so that
+# other processes' turns on a shared machine are not counted (wall time counts them in whatever it measures).
+CLOCKS = {"cpu": time.process_time, "wall": time.perf_counter}
+clock = CLOCKS["cpu"]
 
 
 class StageClock:
@@ -99,21 +108,21 @@ class StageClock:
 
     def wrap(self, stage: str, fn):
         def timed(*args, **kwargs):
-            start = time.perf_counter()
+            start = clock()
             try:
                 return fn(*args, **kwargs)
             finally:
-                self.seconds[stage] += time.perf_counter() - start
+                self.seconds[stage] += clock() - start
 
         return timed
 
     @contextlib.contextmanager
     def timed(self, stage: str):
-        start = time.perf_counter()
+        start = clock()
         try:
             yield
         finally:
-            self.seconds[stage] += time.perf_counter() - start
+            self.seconds[stage] += clock() - start
 
     def take(self) -> dict[str, float]:
         out = dict(self.seconds)
@@ -122,12 +131,12 @@ class StageClock:
 
 
 @contextlib.contextmanager
-def instrumented(clock: StageClock):
+def instrumented(stage_clock: StageClock):
     """Replace the WRAPPED functions by timed ones for the duration of the block."""
     originals = [(module, name, getattr(module, name)) for module, name, _ in WRAPPED]
     try:
         for (module, name, stage), (_, _, fn) in zip(WRAPPED, originals):
-            setattr(module, name, clock.wrap(stage, fn))
+            setattr(module, name, stage_clock.wrap(stage, fn))
         yield
     finally:
         for module, name, fn in originals:
@@ -172,7 +181,7 @@ def time_scene(config: SimConfig, root: Path, max_frames: int | None) -> tuple[l
 
         lidar_rng = stream(config, 0, STREAM_LIDAR)
     quality = [cv2.IMWRITE_JPEG_QUALITY, int(config.export.jpeg_quality)]
-    loop_start = time.perf_counter()
+    loop_start = clock()
     with instrumented(inner):
         for timestamp_us, sensor, index in plan.events():
             if sensor == "camera" and max_frames is not None and counts["camera_frames"] >= max_frames:
@@ -185,9 +194,9 @@ def time_scene(config: SimConfig, root: Path, max_frames: int | None) -> tuple[l
                 with outer.timed("render_frame"):
                     frame = camera_render.render_frame(snapshot, config.rig.camera, camera_rng, instance_index)
                 bgr = cv2.cvtColor(frame.rgb, cv2.COLOR_RGB2BGR)
-                start = time.perf_counter()
+                start = clock()
                 ok, _ = cv2.imencode(".jpg", bgr, quality)
-                jpeg_s.append(time.perf_counter() - start)
+                jpeg_s.append(clock() - start)
                 if not ok:
                     raise RuntimeError("JPEG encoding failed")
                 opencv_png_s.append(_opencv_png_seconds(frame))
@@ -201,15 +210,15 @@ def time_scene(config: SimConfig, root: Path, max_frames: int | None) -> tuple[l
             elif sensor == "lidar":
                 with outer.timed("lidar"):
                     lidar_sweep = simulate_lidar_sweep(snapshot, config.rig.lidar, lidar_rng)
-                start = time.perf_counter()
+                start = clock()
                 traffic.snapshot(timestamp_us)
-                snapshot_s = time.perf_counter() - start
-                start = time.perf_counter()
+                snapshot_s = clock() - start
+                start = clock()
                 with outer.timed("writer"):
                     writer.lidar_sweep(index, snapshot, lidar_sweep)
                 if windows:
                     lidar_snapshot_s[-1] += snapshot_s
-                    lidar_write_s[-1] += time.perf_counter() - start
+                    lidar_write_s[-1] += clock() - start
                 counts["lidar_sweeps"] += 1
                 if windows:
                     stages = _window_stages(inner.take(), outer.take())
@@ -233,7 +242,7 @@ def time_scene(config: SimConfig, root: Path, max_frames: int | None) -> tuple[l
                 writer.finish()
             stages = _window_stages(inner.take(), outer.take())
             windows[-1] = {s: windows[-1][s] + stages[s] for s in STAGES}
-    counts["loop_wall_s"] = time.perf_counter() - loop_start  # includes the yardsticks and the timers
+    counts["loop_s"] = clock() - loop_start  # includes the yardsticks and the timers
     counts["opencv_png_s"] = opencv_png_s
     counts["lidar_snapshot_s"], counts["lidar_write_s"] = lidar_snapshot_s, lidar_write_s
     return windows, jpeg_s, counts
@@ -242,12 +251,12 @@ def time_scene(config: SimConfig, root: Path, max_frames: int | None) -> tuple[l
 def _opencv_png_seconds(frame) -> float:
     """Seconds to write the frame's depth and instance PNGs with OpenCV (the same uint16 maps the writer gets)."""
     depth16 = cv2.imdecode(np.frombuffer(depth_png(frame.depth_m), np.uint8), cv2.IMREAD_UNCHANGED)
-    start = time.perf_counter()
+    start = clock()
     for image in (depth16, frame.instance):
         ok, _ = cv2.imencode(".png", image, OPENCV_PNG)
         if not ok:
             raise RuntimeError("PNG encoding failed")
-    return time.perf_counter() - start
+    return clock() - start
 
 
 def ratios(windows: list[dict], jpeg_s: list[float], warmup: int) -> dict:
@@ -280,13 +289,15 @@ def _frame_ms(windows: list[dict], warmup: int) -> float:
 
 def whole_process(config_path: Path, seconds: float, jpeg_s: float) -> dict:
     """`simradar generate` of one scene of `seconds` in a fresh process, less an empty interpreter's start-up, per
-    camera frame, over `jpeg_s` (the median JPEG encode of this run); and its imports' share. The ratio uses the
-    process's CPU seconds (user + system): on a shared machine its wall time also counts the other processes' turns
-    (both are recorded)."""
-    def run(cmd: list[str]) -> tuple[float, float]:
+    camera frame, over `jpeg_s` (the median JPEG encode of this run); and its imports' and compiled kernels' shares.
+    The ratio uses the process's CPU seconds (user + system): on a shared machine its wall time also counts the
+    other processes' turns (both are recorded). The process runs twice on an empty camera-constants cache of its
+    own (simradar.camera.constants_cache): the first run computes and stores them (`cold_*`, what the first
+    process on a machine pays), the second reads them back (the ratio: every later process)."""
+    def run(cmd: list[str], env: dict | None = None) -> tuple[float, float]:
         before = resource.getrusage(resource.RUSAGE_CHILDREN)
         start = time.perf_counter()
-        subprocess.run(cmd, check=True, capture_output=True)
+        subprocess.run(cmd, check=True, capture_output=True, env=env)
         wall = time.perf_counter() - start
         after = resource.getrusage(resource.RUSAGE_CHILDREN)
         return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
@@ -295,15 +306,27 @@ def whole_process(config_path: Path, seconds: float, jpeg_s: float) -> dict:
     imports = "import simradar.cli, simradar.generate, simradar.camera.render, simradar.radar.model, " \
               "simradar.traffic.simulation, simradar.export.scene_writer"
     imports_cpu = min(run([sys.executable, "-c", imports])[1] for _ in range(2)) - startup_cpu
+    # The imports plus the first call of a compiled kernel: numba's start-up and the load of its cached code.
+    kernel = imports + "; import numpy as np; from simradar.camera import fast; z = np.zeros((1, 1), np.float32); " \
+        "fast.finish_pass(np.zeros((1, 1, 3), np.uint8), z, z.copy(), 1.0, None, 0, 0, 0)"
+    kernels_cpu = min(run([sys.executable, "-c", kernel])[1] for _ in range(2)) - startup_cpu - imports_cpu
     config = load_sim_config(config_path, ["scenes=1", f"scene_seconds={seconds}"])
     frames = len(scene_plan(config, 0).camera_timestamps_us)
     with tempfile.TemporaryDirectory() as tmp:
-        wall_s, cpu_s = run([sys.executable, "-m", "simradar.cli", "generate", "--config", str(config_path), "--out",
-                             str(Path(tmp) / "sim"), "--scenes", "1", "--seconds", str(seconds), "--no-progress"])
+        env = dict(os.environ, SIMRADAR_CACHE_DIR=str(Path(tmp) / "cache"))
+        runs = []
+        for name in ("cold", "warm"):
+            cmd = [sys.executable, "-m", "simradar.cli", "generate", "--config", str(config_path), "--out",
+                   str(Path(tmp) / name), "--scenes", "1", "--seconds", str(seconds), "--no-progress"]
+            runs.append(run(cmd, env))
+    (cold_wall, cold_cpu), (wall_s, cpu_s) = runs
+    per_frame = frames * jpeg_s
     return {"scene_seconds": seconds, "camera_frames": frames, "wall_s": wall_s, "cpu_s": cpu_s,
-            "startup_wall_s": startup_wall, "startup_cpu_s": startup_cpu, "imports_cpu_s": imports_cpu,
-            "ratio": (cpu_s - startup_cpu) / (frames * jpeg_s),
-            "wall_ratio": (wall_s - startup_wall) / (frames * jpeg_s)}
+            "cold_wall_s": cold_wall, "cold_cpu_s": cold_cpu, "startup_wall_s": startup_wall,
+            "startup_cpu_s": startup_cpu, "imports_cpu_s": imports_cpu, "kernels_cpu_s": kernels_cpu,
+            "ratio": (cpu_s - startup_cpu) / per_frame, "cold_ratio": (cold_cpu - startup_cpu) / per_frame,
+            "fixed_ratio": (imports_cpu + kernels_cpu) / per_frame,
+            "wall_ratio": (wall_s - startup_wall) / per_frame}
 
 
 def memory_child(config_path: Path, seconds: float) -> dict:
@@ -336,8 +359,9 @@ def memory(config_path: Path, seconds: list[float]) -> list[dict]:
 def print_table(result: dict) -> None:
     t = result["timing"]
     print(f"camera frames measured: {t['frames_measured']}, JPEG encode median {t['jpeg_median_ms']:.2f} ms "
+          f"({result['clock']} time; load average {result['load_average'][0]:.2f}) "
           f"({result['counts']['camera_frames']} frames, {result['counts']['radar_sweeps']} sweeps; stages cover "
-          f"{100 * t['share_of_loop_wall_timed']:.1f}% of the loop's wall time)")
+          f"{100 * t['share_of_loop_timed']:.1f}% of the loop's time)")
     print(f"{'stage':<16}{'median x JPEG':>14}{'total x JPEG':>14}{'median ms':>11}")
     for name, row in t["stages"].items():
         print(f"{name:<16}{row['median_ratio']:>14.2f}{row['total_ratio']:>14.2f}{row['median_ms']:>11.2f}")
@@ -363,8 +387,10 @@ def print_table(result: dict) -> None:
         print(f"whole `simradar generate` of one {pr['scene_seconds']:g} s scene ({pr['camera_frames']} camera "
               f"frames): {pr['cpu_s']:.2f} CPU s - {pr['startup_cpu_s']:.2f} s interpreter start-up = "
               f"{pr['ratio']:.2f}x JPEG per camera frame (goal <= {GOAL_PROCESS_RATIO}x): "
-              f"{'met' if pr['ratio'] <= GOAL_PROCESS_RATIO else 'NOT met'}; imports {pr['imports_cpu_s']:.2f} s of "
-              f"it; wall {pr['wall_s']:.2f} s ({pr['wall_ratio']:.2f}x)")
+              f"{'met' if pr['ratio'] <= GOAL_PROCESS_RATIO else 'NOT met'}; of it imports {pr['imports_cpu_s']:.2f} "
+              f"s and numba's start-up {pr['kernels_cpu_s']:.2f} s ({pr['fixed_ratio']:.2f}x together); wall "
+              f"{pr['wall_s']:.2f} s ({pr['wall_ratio']:.2f}x); the first process on the machine (camera constants "
+              f"computed, not read back): {pr['cold_cpu_s']:.2f} CPU s ({pr['cold_ratio']:.2f}x)")
     for m in result["memory"]:
         print(f"episode {m['seconds']:>5.1f} s: tracemalloc peak {m['tracemalloc_peak_mib']:.1f} MiB, "
               f"maxrss {m['maxrss_mib']:.1f} MiB, wall {m['wall_s']:.1f} s")
@@ -384,9 +410,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--no-lidar", action="store_true", help="skip the run with the rig's lidar enabled")
     parser.add_argument("--process-seconds", type=float, default=8.0,
                         help="scene length of the whole-process run, s (0: skip)")
+    parser.add_argument("--clock", choices=sorted(CLOCKS), default="cpu",
+                        help="what the stages and the JPEG yardstick are timed in: process CPU seconds (default) or "
+                             "wall seconds")
     parser.add_argument("--out", type=Path, help="also write the result as JSON here")
     parser.add_argument("--memory-child", type=float, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
+    global clock
+    clock = CLOCKS[args.clock]
     if args.memory_child is not None:
         print(json.dumps(memory_child(args.config, args.memory_child)))
         return 0
@@ -395,7 +426,7 @@ def main(argv: list[str] | None = None) -> int:
     windows, jpeg_s, counts = _timed_run(config, args.frames)
     timing = ratios(windows, jpeg_s, args.warmup)
     timed_s = sum(sum(w.values()) for w in windows) + sum(jpeg_s) + sum(counts["opencv_png_s"])
-    timing["share_of_loop_wall_timed"] = timed_s / counts["loop_wall_s"]  # near 1: no stage is missing
+    timing["share_of_loop_timed"] = timed_s / counts["loop_s"]  # near 1: no stage is missing
     jpeg_total = sum(jpeg_s[args.warmup:])
     truth_png = {
         "writer_total_ratio": timing["stages"]["write_png"]["total_ratio"],
@@ -429,6 +460,7 @@ def main(argv: list[str] | None = None) -> int:
         "schema_version": BENCH_SCHEMA_VERSION,
         "package_version": simradar.__version__,
         "seed": config.seed,
+        "clock": args.clock,
         "config_file": str(args.config),
         "config": config.model_dump(mode="json"),
         "counts": counts,

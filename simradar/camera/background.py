@@ -1,5 +1,6 @@
 """What is constant for one camera on flat ground: pixel coordinates, the ground's inverse depth, the shaded
-background images (sky, off-road ground, asphalt, markings) and a sensor-noise tile. Computed once per CameraConfig."""
+background images (sky, off-road ground, asphalt, markings) and a sensor-noise tile. Computed once per CameraConfig
+and machine (`constants_cache`: read back from disk by later processes)."""
 from __future__ import annotations
 
 import functools
@@ -8,6 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from simradar.camera.config import CameraConfig
+from simradar.camera.constants_cache import cached_arrays
 from simradar.camera.pinhole import plane_inverse_depth, ray_grid
 from simradar.camera.shading import (ASPHALT_ALBEDO, GROUND_ALBEDO, MARKING_ALBEDO, SKY_GRADIENT_RAD, SKY_HORIZON,
                                      SKY_ZENITH, haze_fraction, lambert, sun_direction)
@@ -37,9 +39,30 @@ def _image(rgb: np.ndarray) -> np.ndarray:
     return out
 
 
+# The modules whose code computes the constants (their source is part of the disk cache's key).
+COMPUTED_BY = ("simradar.camera.background", "simradar.camera.pinhole", "simradar.camera.shading",
+               "simradar.camera.config", "simradar.geometry")
+
+
 @functools.lru_cache(maxsize=8)
 def camera_constants(camera: CameraConfig) -> CameraConstants:
-    """The constants of `camera` (cached: CameraConfig is frozen and hashable)."""
+    """The constants of `camera` (cached in memory, CameraConfig being frozen and hashable, and on disk)."""
+    arrays = cached_arrays("camera_constants", camera.model_dump_json(), COMPUTED_BY, lambda: _constants(camera))
+    return CameraConstants(
+        u_px=arrays["u_px"],
+        v_px=arrays["v_px"],
+        ground_inverse_depth=arrays["ground_inverse_depth"],
+        background_rgb=arrays["background_rgb"],
+        asphalt_rgb=arrays["asphalt_rgb"],
+        marking_rgb=arrays["marking_rgb"],
+        noise_tile=arrays.get("noise_tile"),
+        noise_offset_dn=int(arrays["noise_offset_dn"]),
+        ground_row0=int(arrays["ground_row0"]),
+    )
+
+
+def _constants(camera: CameraConfig) -> dict[str, np.ndarray]:
+    """The arrays of `camera_constants` (the integers as 0-d arrays; no noise_tile where sigma is 0)."""
     w, h = camera.width_px, camera.height_px
     k = camera.intrinsic
     extrinsic = camera.extrinsic  # camera -> ego
@@ -84,16 +107,16 @@ def camera_constants(camera: CameraConfig) -> CameraConstants:
         noise += np.float32(offset)
         tile = _image(np.clip(noise, 0, 2 * offset, out=noise))
     ground_inv32 = ground_inv.astype(np.float32)
-    for a in (ground_inv32, u, v):
-        a.flags.writeable = False
-    return CameraConstants(
-        u_px=u,
-        v_px=v,
-        ground_inverse_depth=ground_inv32,
-        background_rgb=ground_image(GROUND_ALBEDO, sky_above=True),
-        asphalt_rgb=ground_image(ASPHALT_ALBEDO),
-        marking_rgb=ground_image(MARKING_ALBEDO),
-        noise_tile=tile,
-        noise_offset_dn=offset,
-        ground_row0=int(np.argmax(ground_inv32.max(axis=1) > 0)) if (ground_inv32 > 0).any() else h,
-    )
+    arrays = {
+        "u_px": u,
+        "v_px": v,
+        "ground_inverse_depth": ground_inv32,
+        "background_rgb": ground_image(GROUND_ALBEDO, sky_above=True),
+        "asphalt_rgb": ground_image(ASPHALT_ALBEDO),
+        "marking_rgb": ground_image(MARKING_ALBEDO),
+        "noise_offset_dn": np.array(offset),
+        "ground_row0": np.array(int(np.argmax(ground_inv32.max(axis=1) > 0)) if (ground_inv32 > 0).any() else h),
+    }
+    if tile is not None:
+        arrays["noise_tile"] = tile
+    return arrays

@@ -17,6 +17,7 @@ import cv2
 import numpy as np
 
 from simradar.camera.config import CameraConfig
+from simradar.camera.constants_cache import cached_arrays
 from simradar.camera.pinhole import ray_grid
 from simradar.world import EgoState
 
@@ -34,9 +35,14 @@ class GroundGrain:
     weight: np.ndarray  # (rows, W) float32 grain amplitude in DN per stored tile level (0 beyond max_range_m)
     bias: np.ndarray  # (rows, W) float32 TILE_ZERO * weight: the weight times the stored zero level
     bias_less_128: np.ndarray  # (rows, W) float32 bias - 128
-    tile: np.ndarray  # (TILE_TEXELS, TILE_TEXELS) float32, zero mean, unit std
     repeated: np.ndarray  # (S, S) uint8: the tile repeated, texel (i, j) at tile texel ((i, j) - origin) mod TILE
     origin_texels: int  # repeated-tile texel of the global ground point (0, 0) + k periods
+
+    @property
+    def tile(self) -> np.ndarray:
+        """(TILE_TEXELS, TILE_TEXELS) float32, zero mean, unit std (computed on first use: the frames need only
+        `repeated`)."""
+        return _cached_tile()
 
 
 def _tile() -> np.ndarray:
@@ -55,9 +61,53 @@ def _tile() -> np.ndarray:
     return ((tile - tile.mean()) / tile.std()).astype(np.float32)
 
 
+@functools.lru_cache(maxsize=1)
+def _cached_tile() -> np.ndarray:
+    tile = _tile()
+    tile.flags.writeable = False
+    return tile
+
+
+def _repeated_tile(reach: int) -> dict[str, np.ndarray]:
+    """The tile's stored levels repeated with a wrapped border of `reach` texels, and the tile's peak |value|."""
+    tile = _tile()
+    peak = np.abs(tile).max()
+    levels = np.round(TILE_ZERO + TILE_LEVELS * tile / peak).astype(np.uint8)
+    # Texel (i, j) of the repeated tile is tile texel ((i, j) - reach) mod TILE_TEXELS: a wrapped pad, whole rows
+    # and blocks copied at a time (fancy indexing of the 15 M texels costs several times more at every start-up).
+    repeats = -(-reach // TILE_TEXELS)  # whole tiles on each side (1 unless the reach passes one tile)
+    repeated = np.tile(levels, (2 * repeats + 1, 2 * repeats + 1))
+    first = repeats * TILE_TEXELS - reach
+    size = TILE_TEXELS + 2 * reach
+    return {"repeated": np.ascontiguousarray(repeated[first : first + size, first : first + size]),
+            "tile_peak": np.array(peak)}
+
+
+@functools.lru_cache(maxsize=4)
+def _grain_tile(reach: int) -> dict[str, np.ndarray]:
+    """`_repeated_tile(reach)`, cached in memory and on disk."""
+    return cached_arrays("grain_tile", str(reach), ("simradar.camera.texture",), lambda: _repeated_tile(reach))
+
+
+COMPUTED_BY = ("simradar.camera.texture", "simradar.camera.pinhole", "simradar.camera.config", "simradar.geometry")
+
+
 @functools.lru_cache(maxsize=8)
 def ground_grain(camera: CameraConfig, amplitude_dn: float = 14.0, max_range_m: float = 45.0) -> GroundGrain | None:
-    """The textured band of `camera`, or None if no ground closer than `max_range_m` is in view."""
+    """The textured band of `camera`, or None if no ground closer than `max_range_m` is in view (cached in memory
+    and on disk, `constants_cache`; the arrays are read-only)."""
+    parameters = f"{camera.model_dump_json()} {amplitude_dn!r} {max_range_m!r}"
+    a = cached_arrays("ground_grain", parameters, COMPUTED_BY, lambda: _grain_arrays(camera, amplitude_dn, max_range_m))
+    if "no_ground" in a:
+        return None
+    reach = int(a["origin_texels"])
+    return GroundGrain(int(a["row0"]), a["ego_ground_from_pixel"], a["weight"], a["bias"], a["bias_less_128"],
+                       _grain_tile(reach)["repeated"], reach)
+
+
+def _grain_arrays(camera: CameraConfig, amplitude_dn: float, max_range_m: float) -> dict[str, np.ndarray]:
+    """The per-camera fields of `ground_grain`'s GroundGrain as arrays (integers 0-d; the repeated tile is shared
+    by every camera with the same reach); only `no_ground` if no ground is in reach."""
     w, h = camera.width_px, camera.height_px
     ray_x, ray_y, ray_z = ray_grid(camera.intrinsic, camera.extrinsic.rotation, (w, h))  # ego frame
     centre_m = camera.extrinsic.translation_m
@@ -67,27 +117,20 @@ def ground_grain(camera: CameraConfig, amplitude_dn: float = 14.0, max_range_m: 
     range_m = t * np.sqrt(ray_x * ray_x + ray_y * ray_y + ray_z * ray_z)
     rows = np.flatnonzero((range_m < max_range_m).any(axis=1))
     if len(rows) == 0:
-        return None
+        return {"no_ground": np.zeros(0)}
     row0 = int(rows[0])
     # ray_ego(u, v) = A (u, v, 1); its ground point c + t ray with t = -h / ray_z is, in homogeneous form,
     # (c_x ray_z - h ray_x, c_y ray_z - h ray_y, ray_z); negated so that the last coordinate is > 0 on the ground.
     a = camera.extrinsic.rotation @ np.linalg.inv(camera.intrinsic) @ np.array([[1, 0, 0], [0, 1, row0], [0, 0, 1.0]])
     homography = -np.stack([centre_m[0] * a[2] - height_m * a[0], centre_m[1] * a[2] - height_m * a[1], a[2]])
     fade = np.clip(1.0 - range_m[row0:] / max_range_m, 0.0, 1.0)
-    tile = _tile()
     # Ground points in reach lie within max_range_m (+ the camera's offset from the ego origin) of the ego.
     reach = int(np.ceil((max_range_m + np.hypot(centre_m[0], centre_m[1])) / TEXEL_M)) + 2
-    levels = np.round(TILE_ZERO + TILE_LEVELS * tile / np.abs(tile).max()).astype(np.uint8)
-    weight = (amplitude_dn * fade * np.abs(tile).max() / TILE_LEVELS).astype(np.float32)
+    peak = _grain_tile(reach)["tile_peak"][()]  # np.float32, as np.abs(tile).max()
+    weight = (amplitude_dn * fade * peak / TILE_LEVELS).astype(np.float32)
     bias = weight * np.float32(TILE_ZERO)
-    # Texel (i, j) of the repeated tile is tile texel ((i, j) - reach) mod TILE_TEXELS: a wrapped pad, whole rows
-    # and blocks copied at a time (fancy indexing of the 15 M texels costs several times more at every start-up).
-    repeats = -(-reach // TILE_TEXELS)  # whole tiles on each side (1 unless the reach passes one tile)
-    repeated = np.tile(levels, (2 * repeats + 1, 2 * repeats + 1))
-    first = repeats * TILE_TEXELS - reach
-    size = TILE_TEXELS + 2 * reach
-    return GroundGrain(row0, homography, weight, bias, bias - np.float32(128.0), tile,
-                       np.ascontiguousarray(repeated[first : first + size, first : first + size]), reach)
+    return {"row0": np.array(row0), "ego_ground_from_pixel": homography, "weight": weight, "bias": bias,
+            "bias_less_128": bias - np.float32(128.0), "origin_texels": np.array(reach)}
 
 
 def _levels(grain: GroundGrain, ego: EgoState) -> np.ndarray:

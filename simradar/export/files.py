@@ -27,9 +27,13 @@ PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 def write_bytes_atomic(path: Path, data: bytes) -> None:
     """Write `data` to `path` atomically (creating its folder)."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     temp = path.with_name(f".{path.name}{TEMP_SUFFIX}")
-    with open(temp, "wb") as handle:
+    try:
+        handle = open(temp, "wb")
+    except FileNotFoundError:  # the folder's first file (a folder check for every file costs more)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        handle = open(temp, "wb")
+    with handle:
         handle.write(data)
     os.replace(temp, path)
 
@@ -83,27 +87,47 @@ def _png_chunk(kind: bytes, data: bytes) -> bytes:
     return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib_ng.crc32(data, zlib_ng.crc32(kind)))
 
 
-def encode_png(image: np.ndarray) -> bytes:
-    """(H, W) uint8/uint16 or (H, W, 3) uint8 RGB image -> PNG bytes (deterministic, lossless).
+def png_rows(image: np.ndarray) -> np.ndarray:
+    """(H, W) uint8/uint16 or (H, W, 3) uint8 image -> (H, 1 + row bytes) uint8 PNG scanlines: each row the filter
+    byte 0, then the samples big-endian (numpy; `png_rows.u16_rows` is the compiled one for (H, W) uint16)."""
+    height, width = image.shape[:2]
+    channels = 1 if image.ndim == 2 else 3
+    rows = np.empty((height, width * channels * image.dtype.itemsize + 1), np.uint8)
+    rows[:, 0] = 0
+    rows[:, 1:].view(image.dtype.newbyteorder(">")).reshape(image.shape)[...] = image
+    return rows
 
-    Written here rather than by OpenCV: rows unfiltered (PNG filter 0) and one zlib-ng level-1 stream, 4-5x
-    faster than OpenCV's libpng + zlib at its fastest settings on the piecewise-constant truth maps (see
-    benchmarks/bench_generate.py), for files about 1.5x larger. Any PNG reader decodes the same values."""
-    image = np.asarray(image)
+
+def _check_png_image(image: np.ndarray) -> None:
     if image.dtype not in (np.uint8, np.uint16) or not (image.ndim == 2 or (image.ndim == 3 and image.shape[2] == 3)):
         raise ValueError(f"encode_png takes (H, W) uint8/uint16 or (H, W, 3) uint8, got {image.shape} {image.dtype}")
     if image.ndim == 3 and image.dtype != np.uint8:
         raise ValueError("encode_png: RGB images must be uint8")
-    height, width = image.shape[:2]
-    channels = 1 if image.ndim == 2 else 3
-    row_bytes = width * channels * image.dtype.itemsize
-    rows = np.empty((height, row_bytes + 1), np.uint8)  # each row: filter byte 0, then the samples big-endian
-    rows[:, 0] = 0
-    rows[:, 1:].view(image.dtype.newbyteorder(">")).reshape(image.shape)[...] = image
+
+
+def png_from_rows(rows: np.ndarray, width: int, bit_depth: int, channels: int) -> bytes:
+    """The PNG of scanlines `rows` (H, 1 + row bytes) uint8 (see `png_rows`): one zlib-ng level-1 stream."""
     colour_type = 0 if channels == 1 else 2  # greyscale / truecolour
-    header = struct.pack(">IIBBBBB", width, height, 8 * image.dtype.itemsize, colour_type, 0, 0, 0)
+    header = struct.pack(">IIBBBBB", width, rows.shape[0], bit_depth, colour_type, 0, 0, 0)
     return b"".join([PNG_SIGNATURE, _png_chunk(b"IHDR", header), _png_chunk(b"IDAT", zlib_ng.compress(rows, 1)),
                      _png_chunk(b"IEND", b"")])
+
+
+def encode_png(image: np.ndarray, use_numba: bool = True) -> bytes:
+    """(H, W) uint8/uint16 or (H, W, 3) uint8 RGB image -> PNG bytes (deterministic, lossless).
+
+    Written here rather than by OpenCV: rows unfiltered (PNG filter 0) and one zlib-ng level-1 stream, 4-5x
+    faster than OpenCV's libpng + zlib at its fastest settings on the piecewise-constant truth maps (see
+    benchmarks/bench_generate.py), for files about 1.5x larger. Any PNG reader decodes the same values. The
+    scanlines of (H, W) uint16 maps are built compiled where numba is installed and `use_numba` (the same bytes)."""
+    from simradar.export import png_rows as compiled
+
+    image = np.asarray(image)
+    _check_png_image(image)
+    channels = 1 if image.ndim == 2 else 3
+    fast = use_numba and compiled.AVAILABLE and image.dtype == np.uint16 and image.ndim == 2
+    rows = compiled.u16_rows(image) if fast else png_rows(image)
+    return png_from_rows(rows, image.shape[1], 8 * image.dtype.itemsize, channels)
 
 
 def npz_bytes(arrays: dict[str, np.ndarray]) -> bytes:

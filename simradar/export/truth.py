@@ -6,7 +6,8 @@ from typing import Any
 
 import numpy as np
 
-from simradar.export.files import encode_png
+from simradar.export import png_rows
+from simradar.export.files import encode_png, png_from_rows
 
 DEPTH_PNG_SCALE = 256.0  # KITTI depth convention: uint16 value = depth_m * 256, 0 = no surface
 RADAR_TRUTH_KEYS = (
@@ -15,16 +16,19 @@ RADAR_TRUTH_KEYS = (
 )
 
 
-def depth_png(depth_m: np.ndarray) -> bytes:
+def depth_png(depth_m: np.ndarray, use_numba: bool = True) -> bytes:
     """(H, W) depth along the optical axis in m (0 = no surface) -> uint16 PNG of round(depth * 256).
 
-    Surfaces map to at least 1 and saturate at 65535 (255.996 m); 0 stays "no surface".
+    Surfaces map to at least 1 and saturate at 65535 (255.996 m); 0 stays "no surface". Compiled in one pass
+    where numba is installed and `use_numba` (`png_rows.depth_rows`: the same bytes as the numpy path here).
     """
     depth = np.asarray(depth_m, dtype=np.float32)
+    if use_numba and png_rows.AVAILABLE and depth.ndim == 2:
+        return png_from_rows(png_rows.depth_rows(depth, DEPTH_PNG_SCALE), depth.shape[1], 16, 1)
     scaled = depth * np.float32(DEPTH_PNG_SCALE) + np.float32(0.5)  # float32 is exact to 1/256 m up to 65535
     np.clip(scaled, 1, np.iinfo(np.uint16).max, out=scaled)
     scaled[~(depth > 0)] = 0
-    return encode_png(scaled.astype(np.uint16))
+    return encode_png(scaled.astype(np.uint16), use_numba=False)
 
 
 def annotation_attribute(speed_mps: float, parked: bool, moving_threshold_mps: float) -> str:

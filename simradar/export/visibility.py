@@ -122,13 +122,22 @@ def projected_box_areas_px(boxes: Boxes, ego: EgoState, camera: CameraConfig) ->
     return areas
 
 
+def _pixel_counts(instance_map: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """(N,) how many pixels of `instance_map` hold each of `values` (np.unique sorts the uint16 map by radix:
+    several times faster than np.bincount, which first widens the map to int64)."""
+    present, counts = np.unique(instance_map, return_counts=True)
+    if not len(values) or not len(present):
+        return np.zeros(len(values), np.int64)
+    at = np.minimum(np.searchsorted(present, values), len(present) - 1)
+    return np.where(present[at] == values, counts[at], 0)
+
+
 def box_visible_fractions(
     boxes: Boxes, instance_indices: np.ndarray, instance_map: np.ndarray, ego: EgoState, camera: CameraConfig
 ) -> np.ndarray:
     """(N,) fraction in [0, 1] of each box's projected area covered by its own pixels in `instance_map`."""
-    counts = np.bincount(instance_map.ravel(), minlength=int(max(instance_indices, default=0)) + 1)
     areas = projected_box_areas_px(boxes, ego, camera)
-    pixels = counts[np.asarray(instance_indices, dtype=int)] if len(boxes) else np.zeros(0)
+    pixels = _pixel_counts(instance_map, np.asarray(instance_indices, dtype=np.int64))
     with np.errstate(divide="ignore", invalid="ignore"):
         return np.where(areas > 0, np.clip(pixels / areas, 0.0, 1.0), 0.0)
 

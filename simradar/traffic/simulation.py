@@ -8,10 +8,10 @@ cost and memory stay flat over long episodes.
 from __future__ import annotations
 
 import numpy as np
-from highway_env.road.road import Road
 
 from simradar.traffic.config import TrafficConfig
 from simradar.traffic.kinematics import StepRecord, interpolate_global, rear_axle
+from simradar.traffic.neighbours import NeighbourRoad
 from simradar.traffic.city import city_scenery, plan_kerbs
 from simradar.traffic.roadside import build_road, build_scenery
 from simradar.traffic.scenarios import Layout, build_layout, chain_lane_at
@@ -56,8 +56,8 @@ class TrafficSimulation:
             self._road = SignalRoad(self._layout.network, self._layout.stop_lines, plan, np_random=road_rng,
                                     record_history=False, neighbour_vehicles_connected_lanes=True)
         else:
-            self._road = Road(self._layout.network, np_random=road_rng, record_history=False,
-                              neighbour_vehicles_connected_lanes=True)
+            self._road = NeighbourRoad(self._layout.network, np_random=road_rng, record_history=False,
+                                       neighbour_vehicles_connected_lanes=True)
         self._next_index = 0
         self._occupied: list[tuple[int, float, float]] = []  # (chain id, s, length) of placed vehicles
         self.ego = self._spawn_ego()

@@ -55,3 +55,34 @@ def test_depth_png_values_follow_the_kitti_convention():
 def test_unsupported_images_are_refused(bad):
     with pytest.raises(ValueError, match="encode_png"):
         encode_png(bad)
+
+
+def _depth_cases() -> list[np.ndarray]:
+    rng = np.random.default_rng(5)
+    frame = rng.uniform(0.0, 300.0, (90, 160)).astype(np.float32)
+    frame[rng.random(frame.shape) < 0.2] = 0.0
+    # Values at the rounding edges: k / 256 +- one float32 step, and (k + 0.5) / 256 (ties), plus the specials.
+    k = np.arange(1, 4000, 7, dtype=np.float32) / np.float32(256)
+    edges = np.concatenate([k, np.nextafter(k, np.float32(0)), np.nextafter(k, np.float32(1e9)),
+                            (k * 256 + np.float32(0.5)) / 256,
+                            np.array([np.nan, np.inf, -np.inf, -1.0, 1e-30, 255.998, 256.0, 1e30], np.float32)])
+    return [frame, edges.reshape(1, -1), np.zeros((3, 0), np.float32)]
+
+
+@pytest.mark.parametrize("depth_m", _depth_cases(), ids=lambda a: str(a.shape))
+def test_compiled_depth_png_has_the_numpy_writers_bytes(depth_m):
+    from simradar.export import png_rows
+
+    if not png_rows.AVAILABLE:
+        pytest.skip("numba not installed")
+    assert depth_png(depth_m) == depth_png(depth_m, use_numba=False)
+
+
+@pytest.mark.parametrize("image", [im for im in _images() if im.dtype == np.uint16], ids=lambda a: str(a.shape))
+def test_compiled_uint16_png_has_the_numpy_writers_bytes(image):
+    from simradar.export import png_rows
+
+    if not png_rows.AVAILABLE:
+        pytest.skip("numba not installed")
+    assert encode_png(image) == encode_png(image, use_numba=False)
+    assert encode_png(image[:, ::2]) == encode_png(image[:, ::2], use_numba=False)  # a strided view

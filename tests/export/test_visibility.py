@@ -92,3 +92,15 @@ def test_box_straddling_the_image_plane_is_clipped_not_inverted():
     box = boxes(["truck"], [[5.0, 0.0, 1.0]], [[3.0, 12.0, 3.0]], [0.0])
     area = projected_box_areas_px(box, ego(), CAM)[0]
     assert np.isfinite(area) and area > CAM.width_px * CAM.height_px
+
+
+def test_pixel_counts_count_each_value_including_absent_and_zero():
+    from simradar.export.visibility import _pixel_counts
+
+    rng = np.random.default_rng(2)
+    instance_map = rng.choice(np.array([0, 3, 7, 65535], np.uint16), size=(37, 53), p=[0.7, 0.2, 0.05, 0.05])
+    values = np.array([7, 1, 3, 65535, 0, 70000, 7])
+    expected = [int(np.sum(instance_map == v)) for v in values]
+    assert _pixel_counts(instance_map, values).tolist() == expected
+    assert _pixel_counts(instance_map, np.zeros(0, np.int64)).tolist() == []
+    assert _pixel_counts(np.zeros((0, 4), np.uint16), values).tolist() == [0] * len(values)
