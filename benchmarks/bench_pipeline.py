@@ -5,7 +5,9 @@ pcds are shared, the tables have paper scale). Measured in one run on that table
 
   tables        NuScenes(...) opening the tables (the same devkit call on both sides; reported, not in the ratio),
                 and the annotation index (box velocities, per-sample annotation order of the whole table, once per
-                dataroot; reported, and its share per keyframe of the table set in `..._index_amortised`)
+                dataroot) with the token -> record dicts of sample_data, ego_pose and calibrated_sensor
+                (tables.token_records, once per dataroot): reported, and their share per keyframe of the table set
+                in `..._index_amortised`
   devkit        per keyframe, the devkit's own radar-to-camera call, nusc.explorer.map_pointcloud_to_image(radar,
                 camera): 6 table look-ups, RadarPointCloud.from_file (header parse, decode, the default radar filter),
                 PIL Image.open of the JPEG (header read), radar -> ego -> global -> ego -> camera with pyquaternion,
@@ -25,16 +27,20 @@ goal is >= 19 keyframes/s over the whole command at 34k keyframes (30 minutes). 
 too: CPU time per keyframe / workers is the wall time on free cores (the fixed part, tables and index, runs in one
 process).
 
-Measured 2026-12-15 16:12 UTC on this 2-core machine shared with other sessions (load average 4.4 -> 3.4), a
-16-sample sim export copied to 34,000 keyframes, --slice 300, --repeats 5, --workers 2: tables 9.7 s, annotation
-index 2.6 s; devkit 1,664 keyframes/s (601 us CPU each), pipeline 6,680 keyframes/s (149 us CPU): 4.0x wall, 4.0x
-CPU (goal 20x: not met), 2.7x with the index's share; bench command 30.4 ms wall and 20.8 ms CPU per keyframe, 12 s
-fixed: 34k keyframes in an estimated 1,045 s = 32.5 keyframes/s (goal 19); 0.62 MB written per keyframe. Before this
-change (one batch per scene, per-keyframe table look-ups, the collector walking the tables), measured the same way
-right before on 800 keyframes of the same set, each version in its own process: 2.3x CPU (260 us per keyframe),
-4.2x after (152 us), devkit 607 / 643 us. Where the 149 us go: load_batch (table look-ups, pcd open/read, reference
-reloads of the skipped samples for their exact reason) ~60, projection + filters + labels ~46 (numpy calls per
-batch), keyframe metadata (CameraFrames, paths, instances) and concatenation ~47 (CPU, 1,600 keyframes).
+Measured 2026-12-15 18:20 UTC on this 2-core machine shared with other sessions (load average 5.5 -> 6.6), the
+2-scene x 8 s urban export (`simradar generate --config configs/sim/urban.yaml --scenes 2 --seconds 8`, lidar off;
+~57 annotations per sample, 32 boxes in view) copied to 34,016 keyframes, --slice 300, --repeats 3: tables 24.6 s,
+annotation index 13.5 s, token -> record dicts 0.4 s; devkit 1,022 us CPU per keyframe, pipeline 313 us: 3.3x CPU
+(goal 20x: NOT met); bench command 28.5 ms CPU per keyframe. An earlier run of the same code at load 3.0: devkit 970
+us, pipeline 261 us, 3.7x. Before this change (nusc.get per record, einsum box corners, every box projected, the
+scene starts reloaded by load_keyframe for their error), the same script right before and after, each version in its
+own process, 300 keyframes, load 4.8 -> 3.5: 2.96x / 2.96x CPU (328 us per keyframe) before, 3.48x / 3.47x (284 us)
+after; devkit 971-991 us. Where the ~250 us go (CPU, 1,600 keyframes, per-step timers): load_batch 76 (Python walk of
+the tables ~30, pcd decode ~20, poses and calibrations ~12, pcd open/read ~6), anno_queries_batch 81 (the IoU
+filter, filters/iou.py, ~32; box corners and projection of the boxes in front of the camera ~30), keyframe metadata
+56 (CameraFrame per temporal frame, KeyframeMeta, paths and instances per keyframe), radar_queries_batch 20,
+concatenation 6. The 20x goal needs ~50 us per keyframe: under one Python object per keyframe and one numpy pass per
+batch, not reached by tuning these steps.
 
     python benchmarks/bench_pipeline.py --dataroot DIR [--version v1.0-sim] [--keyframes 34000] [--slice 400]
         [--workers 2] [--out result.json]
@@ -59,7 +65,7 @@ from scale_tables import replicate_scenes
 from star_vlm.config import DEFAULT_CONFIG, load_bench_config
 from star_vlm.data.batch_loader import annotation_index
 from star_vlm.data.loader import ordered_samples
-from star_vlm.data.tables import open_nuscenes
+from star_vlm.data.tables import open_nuscenes, token_records
 from star_vlm.pipeline_run import run_pipeline
 
 
@@ -123,6 +129,10 @@ def main(argv: list[str] | None = None) -> int:
         start = time.perf_counter()
         index = annotation_index(nusc)  # once per dataroot, like the tables
         index_s = time.perf_counter() - start
+        start = time.perf_counter()
+        for table in ("sample_data", "ego_pose", "calibrated_sensor"):  # the token -> record dicts, once too
+            token_records(nusc, table)
+        records_s = time.perf_counter() - start
 
         def pipeline():
             run_pipeline(root, args.version, cfg, nusc=nusc, pairs=pairs, index=index)
@@ -143,7 +153,8 @@ def main(argv: list[str] | None = None) -> int:
     free_cores_s = cpu_fixed_s + total * cpu_per_keyframe_s / args.workers  # fixed part: one process (tables)
     result = {
         "table_set": {"keyframes": total, "copies_of_source": copies, "source": str(args.dataroot),
-                      "tables_open_s": round(tables_s, 2), "annotation_index_s": round(index_s, 2)},
+                      "tables_open_s": round(tables_s, 2), "annotation_index_s": round(index_s, 2),
+                      "token_records_s": round(records_s, 2)},
         "slice_keyframes": args.slice, "slice_keyframes_used": n_used,
         "devkit_keyframes_per_s": args.slice / t["devkit"],
         "pipeline_keyframes_per_s": args.slice / t["pipeline"],
@@ -151,8 +162,10 @@ def main(argv: list[str] | None = None) -> int:
         "cpu_us_per_keyframe": {"devkit": 1e6 * cpu["devkit"] / args.slice,
                                 "pipeline": 1e6 * cpu["pipeline"] / args.slice},
         "pipeline_cpu_ratio_vs_devkit": cpu["devkit"] / cpu["pipeline"],
-        # the annotation index is pipeline-only work done once per dataroot: its share of every keyframe
-        "pipeline_ratio_vs_devkit_index_amortised": t["devkit"] / (t["pipeline"] + index_s * args.slice / total),
+        # the annotation index and the token -> record dicts are pipeline-only work done once per dataroot: their
+        # share of every keyframe
+        "pipeline_ratio_vs_devkit_index_amortised": t["devkit"] / (t["pipeline"]
+                                                                   + (index_s + records_s) * args.slice / total),
         "load_average_1min_ratio": {"before": load_ratio, "after": os.getloadavg()[0]},
         "bench_command": {"workers": args.workers, "seconds": {str(args.slice): round(t1, 2),
                                                                str(2 * args.slice): round(t2, 2)},

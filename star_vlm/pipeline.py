@@ -24,7 +24,13 @@ from star_vlm.labels import (
     radar_labels,
     radial_velocity_camera_mps,
 )
-from star_vlm.projection import ProjectedRadar, box_corners_m, project_batch, project_boxes_batch
+from star_vlm.projection import (
+    ProjectedRadar,
+    box_corners_m,
+    boxes_behind_camera,
+    project_batch,
+    project_boxes_batch,
+)
 
 
 @dataclass(frozen=True)
@@ -126,8 +132,12 @@ def anno_queries_batch(batch: KeyframeBatch, cfg: BenchConfig) -> AnnoQueriesBat
     """`anno_queries` of every keyframe in one pass (boxes, IoU filter, query points, labels)."""
     kf = batch.ann_keyframe
     cam_from_global, intrinsic, size = batch.camera_from_global[kf], batch.intrinsic[kf], batch.image_size_px[kf]
-    corners = box_corners_m(batch.ann_center_global_m, batch.ann_size_wlh_m, batch.ann_rotation_global)
-    xyxy, valid = project_boxes_batch(corners, cam_from_global, intrinsic, size)
+    # boxes wholly behind the camera (about half of them) skip the corner projection: its result for them is known
+    ahead = np.flatnonzero(~boxes_behind_camera(batch.ann_center_global_m, batch.ann_size_wlh_m, cam_from_global))
+    xyxy, valid = np.zeros((len(kf), 4)), np.zeros(len(kf), dtype=bool)
+    corners = box_corners_m(batch.ann_center_global_m[ahead], batch.ann_size_wlh_m[ahead],
+                            batch.ann_rotation_global[ahead])
+    xyxy[ahead], valid[ahead] = project_boxes_batch(corners, cam_from_global[ahead], intrinsic[ahead], size[ahead])
     query = query_points_global_m(batch.ann_center_global_m, batch.ann_size_wlh_m, cfg.anno.query_height_m)
     uv, _, inside = project_batch(query, cam_from_global, intrinsic, size, cfg.projection.min_depth_m,
                                   cfg.projection.border_px)

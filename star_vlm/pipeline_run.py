@@ -12,7 +12,7 @@ from __future__ import annotations
 import dataclasses
 import os
 from dataclasses import dataclass
-from itertools import groupby
+from itertools import chain, groupby
 from pathlib import Path
 
 import numpy as np
@@ -24,7 +24,7 @@ from star_vlm.data.batch_loader import AnnotationIndex, Files, Walked, annotatio
 from star_vlm.data.lidar import LidarSource
 from star_vlm.data.loader import SkippedSample, ordered_samples, temporal_tokens
 from star_vlm.data.records import CameraFrame
-from star_vlm.data.tables import open_nuscenes, transform_matrices
+from star_vlm.data.tables import open_nuscenes, token_records, transform_matrices
 from star_vlm.pipeline import (
     AnnoQueriesBatch,
     RadarQueriesBatch,
@@ -95,64 +95,71 @@ def batch_groups(pairs: list[tuple[dict, dict]], size: int = BATCH_KEYFRAMES) ->
 def run_pipeline(dataroot: str | Path, version: str, cfg: BenchConfig = BenchConfig(), *,
                  nusc: NuScenes | None = None, pairs: list[tuple[dict, dict]] | None = None,
                  index: AnnotationIndex | None = None, files: Files | None = None,
-                 batch_keyframes: int = BATCH_KEYFRAMES) -> PipelineRun:
+                 batch_keyframes: int = BATCH_KEYFRAMES, lidar: LidarSource | None = None) -> PipelineRun:
     """The pipeline over `pairs` (default: every sample of DATAROOT/VERSION in order), in `batch_groups`.
 
-    nusc, index and files (the folder listings): per-dataroot state a caller running many shards opens once."""
+    nusc, index and files (the folder listings): per-dataroot state a caller running many shards opens once;
+    lidar: the sweep source of the lidar filters (default LidarSource(nusc); the audit passes one that keeps what
+    it read)."""
     nusc = open_nuscenes(dataroot, version) if nusc is None else nusc
     pairs = ordered_samples(nusc) if pairs is None else pairs
     index = annotation_index(nusc) if index is None else index
     files = Files(nusc.dataroot) if files is None else files
-    parts = [_batch_run(nusc, group, cfg, index, files, str(dataroot), version)
+    lidar = LidarSource(nusc) if lidar is None else lidar
+    parts = [_batch_run(nusc, group, cfg, index, files, str(dataroot), version, lidar)
              for group in batch_groups(pairs, batch_keyframes)]
     return concat_runs(parts, str(dataroot), version, cfg)
 
 
 def _batch_run(nusc: NuScenes, pairs: list, cfg: BenchConfig, index: AnnotationIndex, files: Files, dataroot: str,
-               version: str) -> PipelineRun:
+               version: str, lidar: LidarSource) -> PipelineRun:
     walked = Walked()
     batch, skipped = load_batch(nusc, pairs, cfg, index, files, walked)
-    scene_of = {s["token"]: sc for sc, s in pairs}
-    radar, anno = radar_queries_batch(batch, cfg, LidarSource(nusc)), anno_queries_batch(batch, cfg)
+    radar, anno = radar_queries_batch(batch, cfg, lidar), anno_queries_batch(batch, cfg)
     chains = [walked.chains.get(t) or temporal_tokens(nusc, t, cfg.frames.count, cfg.frames.stride,
                                                       cfg.frames.at_scene_start)
               for t in batch.camera_tokens]  # the reference loader's keyframes (perturbations) are walked here
+    return PipelineRun(dataroot, version, cfg, batch, radar, anno, ego_labels_batch(batch),
+                       _keyframe_metas(nusc, pairs, batch, chains, anno.offsets, index), tuple(skipped))
 
-    def sample_data(token: str) -> dict:
-        return walked.sample_data.get(token) or nusc.get("sample_data", token)
 
-    frames = _camera_frames(nusc, sorted({t for chain in chains for t in chain}), sample_data)
-    sweep_bounds = np.searchsorted(batch.sweep_keyframe, np.arange(len(batch) + 1))
-    ann_rows = list(map(index.row.__getitem__, batch.ann_tokens))
+def _keyframe_metas(nusc: NuScenes, pairs: list, batch: KeyframeBatch, chains: list, ann_offsets: np.ndarray,
+                    index: AnnotationIndex) -> tuple[KeyframeMeta, ...]:
+    """The KeyframeMeta of every keyframe of a batch: file names and instances looked up once per row of the batch
+    (dict look-ups, tables.token_records), then sliced per keyframe."""
+    sd_of = token_records(nusc, "sample_data")
+    scene_of = {s["token"]: sc for sc, s in pairs}
+    frames = _camera_frames(nusc, sorted({t for chain in chains for t in chain}), sd_of)
     prefix = os.path.join(nusc.dataroot, "")  # prefix + a (relative) table file name = os.path.join(root, name)
+    sweep_paths = tuple(prefix + sd_of[t]["filename"] for t in batch.sweep_tokens)
+    instances = tuple(map(index.instance_tokens.__getitem__, map(index.row.__getitem__, batch.ann_tokens)))
+    sweep_bounds = np.searchsorted(batch.sweep_keyframe, np.arange(len(batch) + 1)).tolist()
+    ann_bounds = ann_offsets.tolist()
     metas = []
     for b, (sample_token, cam_token) in enumerate(zip(batch.sample_tokens, batch.camera_tokens)):
         scene = scene_of[sample_token]
-        sweeps = batch.sweep_tokens[sweep_bounds[b]:sweep_bounds[b + 1]]
-        metas.append(KeyframeMeta(
-            scene_token=scene["token"], scene_name=scene["name"], sample_token=sample_token, camera=frames[cam_token],
-            frames=tuple(frames[t] for t in chains[b]), sweep_tokens=sweeps,
-            sweep_paths=tuple(prefix + sample_data(t)["filename"] for t in sweeps),
-            instance_tokens=tuple(map(index.instance_tokens.__getitem__,
-                                      ann_rows[anno.offsets[b]:anno.offsets[b + 1]]))))
-    return PipelineRun(dataroot, version, cfg, batch, radar, anno, ego_labels_batch(batch), tuple(metas),
-                       tuple(skipped))
+        s0, s1, a0, a1 = sweep_bounds[b], sweep_bounds[b + 1], ann_bounds[b], ann_bounds[b + 1]
+        metas.append(KeyframeMeta(scene["token"], scene["name"], sample_token, frames[cam_token],
+                                  tuple(map(frames.__getitem__, chains[b])), batch.sweep_tokens[s0:s1],
+                                  sweep_paths[s0:s1], instances[a0:a1]))
+    return tuple(metas)
 
 
-def _camera_frames(nusc: NuScenes, tokens: list[str], sample_data) -> dict[str, CameraFrame]:
+def _camera_frames(nusc: NuScenes, tokens: list[str], sd_of: dict[str, dict]) -> dict[str, CameraFrame]:
     """`loader.camera_frame` of camera sample_data the batch loader has already checked (files, sizes, intrinsics),
-    with every pose and calibration converted in one vectorised pass; sample_data(token) -> record."""
-    sds = [sample_data(t) for t in tokens]
-    poses = [nusc.get("ego_pose", sd["ego_pose_token"]) for sd in sds]
-    calibs = [nusc.get("calibrated_sensor", sd["calibrated_sensor_token"]) for sd in sds]
+    with every pose and calibration converted in one vectorised pass (one intrinsic array per calibration)."""
+    sds = list(map(sd_of.__getitem__, tokens))
+    pose_of, calib_of = token_records(nusc, "ego_pose"), token_records(nusc, "calibrated_sensor")
+    poses = [pose_of[sd["ego_pose_token"]] for sd in sds]
+    calibs = [calib_of[sd["calibrated_sensor_token"]] for sd in sds]
     global_from_ego = transform_matrices(np.array([p["translation"] for p in poses], dtype=float).reshape(-1, 3),
                                          np.array([p["rotation"] for p in poses], dtype=float).reshape(-1, 4))
     ego_from_camera = transform_matrices(np.array([c["translation"] for c in calibs], dtype=float).reshape(-1, 3),
                                          np.array([c["rotation"] for c in calibs], dtype=float).reshape(-1, 4))
+    intrinsic = {c["token"]: np.asarray(c["camera_intrinsic"], dtype=float) for c in calibs}
     prefix = os.path.join(nusc.dataroot, "")
     return {t: CameraFrame(t, prefix + sd["filename"], int(sd["timestamp"]), int(sd["width"]),
-                           int(sd["height"]), np.asarray(c["camera_intrinsic"], dtype=float), ego_from_camera[i],
-                           global_from_ego[i])
+                           int(sd["height"]), intrinsic[c["token"]], ego_from_camera[i], global_from_ego[i])
             for i, (t, sd, c) in enumerate(zip(tokens, sds, calibs))}
 
 
@@ -173,7 +180,7 @@ def _concat(parts: list, shift: dict[str, list[int]]):
         if dataclasses.is_dataclass(values[0]):
             fields[f.name] = _concat(values, {})
         elif isinstance(values[0], tuple):
-            fields[f.name] = tuple(x for v in values for x in v)
+            fields[f.name] = tuple(chain.from_iterable(values))
         elif f.name in shift:
             fields[f.name] = np.concatenate([v + s for v, s in zip(values, shift[f.name])])
         else:
@@ -199,7 +206,8 @@ def concat_runs(parts: list[PipelineRun], dataroot: str, version: str, cfg: Benc
         _concat([p.anno.queries for p in parts], {}), _offsets([p.anno.offsets for p in parts]))
     return PipelineRun(dataroot, version, cfg, batch, radar, anno,
                        np.concatenate([p.ego_speed_mps for p in parts]),
-                       tuple(m for p in parts for m in p.keyframes), tuple(s for p in parts for s in p.skipped))
+                       tuple(chain.from_iterable(p.keyframes for p in parts)),
+                       tuple(s for p in parts for s in p.skipped))
 
 
 def _scene_run_empty(cfg: BenchConfig, dataroot: str, version: str) -> PipelineRun:

@@ -80,13 +80,17 @@ def camera_from_global(camera: CameraFrame) -> np.ndarray:
     return invert_rigid(camera.ego_from_camera) @ invert_rigid(camera.global_from_ego)
 
 
+_CORNER_SIGNS = np.array([[1, 1, 1], [1, -1, 1], [1, -1, -1], [1, 1, -1],
+                          [-1, 1, 1], [-1, -1, 1], [-1, -1, -1], [-1, 1, -1]], dtype=float)  # (8, 3)
+
+
 def box_corners_m(center_m: np.ndarray, size_wlh_m: np.ndarray, rotation: np.ndarray) -> np.ndarray:
     """(M, 8, 3) corners of boxes (devkit `Box.corners` order: x along length, y along width, z up)."""
-    signs = np.array([[1, 1, 1], [1, -1, 1], [1, -1, -1], [1, 1, -1],
-                      [-1, 1, 1], [-1, -1, 1], [-1, -1, -1], [-1, 1, -1]], dtype=float)  # (8, 3)
     half_lwh = 0.5 * size_wlh_m[:, [1, 0, 2]]  # (M, 3)
-    local = signs[None, :, :] * half_lwh[:, None, :]  # (M, 8, 3)
-    return np.einsum("mij,mkj->mki", rotation, local) + center_m[:, None, :]
+    local = _CORNER_SIGNS[None, :, :] * half_lwh[:, None, :]  # (M, 8, 3)
+    r = rotation[:, None, :, :]  # (M, 1, 3, 3): the sum over j in einsum's order, without einsum's set-up
+    return (r[..., 0] * local[..., 0:1] + r[..., 1] * local[..., 1:2] + r[..., 2] * local[..., 2:3]
+            + center_m[:, None, :])
 
 
 def perturb_extrinsic(ego_from_sensor: np.ndarray, yaw_error_rad: float, translation_error_m) -> np.ndarray:
@@ -137,8 +141,22 @@ def project_batch(points_m: np.ndarray, camera_from_sensor_m: np.ndarray, intrin
     return uv, cam[:, 2], kept
 
 
+BOX_NEAR_M = 0.1  # a box corner counts as in front of the camera beyond this depth (project_boxes_batch)
+
+
+def boxes_behind_camera(center_global_m: np.ndarray, size_wlh_m: np.ndarray, camera_from_global_m: np.ndarray,
+                        near_m: float = BOX_NEAR_M) -> np.ndarray:
+    """(M,) bool: boxes whose every corner is certainly at depth <= near_m (centre depth + half diagonal, with a
+    1 um margin far above rounding), for which project_boxes_batch gives (0, 0, 0, 0) and not valid; M boxes with one
+    camera each (M, 4, 4). NaN inputs are never behind (they take the full projection)."""
+    row = camera_from_global_m[:, 2]  # (M, 4): the depth row
+    depth = row[:, 0] * center_global_m[:, 0] + row[:, 1] * center_global_m[:, 1] + row[:, 2] * center_global_m[:, 2]
+    radius = 0.5 * np.sqrt((size_wlh_m * size_wlh_m).sum(axis=1))
+    return depth + row[:, 3] + radius < near_m - 1e-6
+
+
 def project_boxes_batch(corners_global_m: np.ndarray, camera_from_global_m: np.ndarray, intrinsic: np.ndarray,
-                        image_size_px: np.ndarray, near_m: float = 0.1) -> tuple[np.ndarray, np.ndarray]:
+                        image_size_px: np.ndarray, near_m: float = BOX_NEAR_M) -> tuple[np.ndarray, np.ndarray]:
     """Box projection with one camera per box: corners (M, 8, 3), camera_from_global_m (M, 4, 4), intrinsic
     (M, 3, 3), image_size_px (M, 2) -> (xyxy (M, 4), valid (M,)). Corners run along the last axis (M, 3, 8) so the
     min / max over them are contiguous reductions."""

@@ -5,8 +5,8 @@ ego poses and calibrations converted in one vectorised quaternion pass per uniqu
 one joined byte buffer with numpy (header parsed once per distinct header), box velocities of the whole annotation
 table by vectorised finite differences (`AnnotationIndex`, the devkit's `box_velocity` rule), image files checked
 against one listing per folder. A sample that any check would reject is loaded again by `load_keyframe`, whose
-SampleError becomes its SkippedSample, so both paths skip the same samples for the same reasons.
-"""
+SampleError becomes its SkippedSample, so both paths skip the same samples for the same reasons; only a scene
+start's too few camera frames (every scene's first keyframes) gets that error without the reload (`_Skip`)."""
 from __future__ import annotations
 
 import gc
@@ -23,9 +23,16 @@ from nuscenes.nuscenes import NuScenes
 from star_vlm.config import BenchConfig
 from star_vlm.data.batch import KeyframeBatch, batch_from_records
 from star_vlm.data.can_bus import can_pose_path, can_velocity_at
-from star_vlm.data.loader import SampleError, SkippedSample, _can_stream, load_keyframe, velocity_pose_pair
+from star_vlm.data.loader import (
+    SampleError,
+    SkippedSample,
+    _can_stream,
+    load_keyframe,
+    too_few_frames,
+    velocity_pose_pair,
+)
 from star_vlm.data.pcd import COL, RADAR_COLUMNS, RADAR_FILTERS, _dtype, _header
-from star_vlm.data.tables import get_record, rotation_matrices, transform_matrices
+from star_vlm.data.tables import records_of, token_records, rotation_matrices, transform_matrices
 from star_vlm.errors import StarVLMError
 from star_vlm.labels import attribute_motion
 
@@ -138,6 +145,14 @@ class _Reject(Exception):
     """A fast check failed: the sample goes through load_keyframe to get its exact error."""
 
 
+class _Skip(Exception):
+    """A fast check failed whose SampleError is known without load_keyframe (a scene start's too few frames)."""
+
+    def __init__(self, error: SampleError):
+        super().__init__(str(error))
+        self.error = error
+
+
 def _size_ok(sd: dict) -> bool:
     return int(sd.get("width") or 0) > 0 and int(sd.get("height") or 0) > 0
 
@@ -146,7 +161,7 @@ def _intrinsic_ok(nusc: NuScenes, sd: dict, cache: dict[str, bool]) -> bool:
     """loader.camera_frame's intrinsic check, once per calibrated_sensor record."""
     token = sd["calibrated_sensor_token"]
     if token not in cache:
-        intrinsic = np.asarray(nusc.get("calibrated_sensor", token).get("camera_intrinsic") or [], dtype=float)
+        intrinsic = np.asarray(token_records(nusc, "calibrated_sensor")[token].get("camera_intrinsic") or [], dtype=float)
         cache[token] = intrinsic.shape == (3, 3) and bool(np.isfinite(intrinsic).all()) and intrinsic[0, 0] > 0
     return cache[token]
 
@@ -163,19 +178,19 @@ def _can_velocity(dataroot: str, scene_name: str, t_us: int, source: str, files:
     return vel
 
 
-def _walk(nusc: NuScenes, sd: dict, steps: int) -> dict:
-    """The sample_data record `steps` prev links before `sd`."""
+def _walk(sd_of: dict[str, dict], sd: dict, steps: int) -> dict:
+    """The sample_data record `steps` prev links before `sd` (sd_of: tables.token_records of sample_data)."""
     for _ in range(steps):
         if not sd["prev"]:
             raise _Reject
-        sd = nusc.get("sample_data", sd["prev"])
+        sd = sd_of[sd["prev"]]
     return sd
 
 
-def _pose_pair(nusc: NuScenes, sample: dict, cam: dict) -> tuple[dict, dict] | None:
+def _pose_pair(nusc: NuScenes, sd_of: dict[str, dict], sample: dict, cam: dict) -> tuple[dict, dict] | None:
     """loader.velocity_pose_pair, the other channels looked up only where the camera has no pair (rare)."""
-    first = nusc.get("sample_data", cam["prev"]) if cam["prev"] else cam
-    last = nusc.get("sample_data", cam["next"]) if cam["next"] else cam
+    first = sd_of[cam["prev"]] if cam["prev"] else cam
+    last = sd_of[cam["next"]] if cam["next"] else cam
     if int(last["timestamp"]) > int(first["timestamp"]):
         return first, last
     return velocity_pose_pair(nusc, sample, cam)
@@ -184,10 +199,9 @@ def _pose_pair(nusc: NuScenes, sample: dict, cam: dict) -> tuple[dict, dict] | N
 @dataclass
 class Walked:
     """What `load_batch` read of the tables beyond the batch, so that the keyframe metadata (pipeline_run) needs no
-    second walk: each loaded keyframe's camera chain and the sample_data records it visited."""
+    second walk: each loaded keyframe's camera chain."""
 
     chains: dict[str, tuple[str, ...]] = field(default_factory=dict)  # keyframe camera -> K tokens, oldest first
-    sample_data: dict[str, dict] = field(default_factory=dict)  # token -> record (camera frames, radar sweeps)
 
 
 def _pcd_layout(path: str, blob: bytes, cache: dict) -> tuple[np.dtype, int, int]:
@@ -223,7 +237,7 @@ def load_batch(nusc: NuScenes, pairs: list[tuple[dict, dict]], cfg: BenchConfig,
 
     Same content as `batch_from_records([load_keyframe(...) ...])`. With calibration perturbations active the
     reference loader is used (stress runs are not the hot path). `walked`, if given, receives the camera chains
-    and records of the keyframes loaded by the fast path (not of those the reference loader read).
+    of the keyframes loaded by the fast path (not of those the reference loader read).
     """
     if cfg.perturbation.active:
         records, skipped = [], []
@@ -238,6 +252,7 @@ def load_batch(nusc: NuScenes, pairs: list[tuple[dict, dict]], cfg: BenchConfig,
     prefix = os.path.join(root, "")  # prefix + a (relative) table file name = os.path.join(root, name)
     cam_ch, radar_ch, k, stride = cfg.projection.camera_channel, cfg.radar.channel, cfg.frames.count, cfg.frames.stride
     wanted = index.category_mask(tuple(cfg.anno.category_prefixes))
+    sd_of, pose_of = token_records(nusc, "sample_data"), token_records(nusc, "ego_pose")
     kf, skipped, rejected = [], [], []
     pose_tokens: dict[str, int] = {}
     calib_tokens: dict[str, int] = {}
@@ -256,26 +271,29 @@ def load_batch(nusc: NuScenes, pairs: list[tuple[dict, dict]], cfg: BenchConfig,
             data = sample["data"]
             if cam_ch not in data or radar_ch not in data:
                 raise _Reject
-            cam = nusc.get("sample_data", data[cam_ch])
+            cam = sd_of[data[cam_ch]]
             if not files.exists(cam["filename"]) or not _size_ok(cam):
                 raise _Reject
             frames = [cam]
             for _ in range(k - 1):  # the temporal frames: prev links exist and their images too
                 try:
-                    frame = _walk(nusc, frames[-1], stride)
+                    frame = _walk(sd_of, frames[-1], stride)
                 except _Reject:
-                    if cfg.frames.at_scene_start == "skip":
-                        raise
-                    break
+                    if cfg.frames.at_scene_start != "skip":
+                        break
+                    # load_keyframe's error, once the keyframe camera passed its checks (camera_frame)
+                    if _intrinsic_ok(nusc, cam, intrinsic_ok) and cam["ego_pose_token"] in pose_of:
+                        raise _Skip(too_few_frames(nusc, cam["token"], len(frames), k, stride)) from None
+                    raise
                 if not (files.exists(frame["filename"]) and _size_ok(frame)
                         and _intrinsic_ok(nusc, frame, intrinsic_ok)):
                     raise _Reject
                 frames.append(frame)
-            pair = _pose_pair(nusc, sample, cam)
+            pair = _pose_pair(nusc, sd_of, sample, cam)
             prev, nxt = (cam, cam) if pair is None else pair  # no pair: equal times give NaN velocities
             chain, token = [], data[radar_ch]
             while token and len(chain) < cfg.radar.sweeps:
-                sd = nusc.get("sample_data", token)
+                sd = sd_of[token]
                 path = prefix + sd["filename"]
                 try:
                     with open(path, "rb") as fh:
@@ -292,6 +310,9 @@ def load_batch(nusc: NuScenes, pairs: list[tuple[dict, dict]], cfg: BenchConfig,
         except (_Reject, KeyError):
             rejected.append((scene, sample))
             continue
+        except _Skip as skip:
+            skipped.append(SkippedSample.of(sample["token"], skip.error))
+            continue
         b = len(kf)
         kf.append((scene, sample, cam, calib(cam["calibrated_sensor_token"]), pose(cam["ego_pose_token"]),
                    prev["timestamp"], pose(prev["ego_pose_token"]), nxt["timestamp"], pose(nxt["ego_pose_token"]), can))
@@ -302,8 +323,6 @@ def load_batch(nusc: NuScenes, pairs: list[tuple[dict, dict]], cfg: BenchConfig,
         if walked is not None:  # loader.temporal_tokens: the oldest frame repeated at a scene start ("repeat")
             walked.chains[cam["token"]] = ((frames[-1]["token"],) * (k - len(frames))
                                            + tuple(f["token"] for f in frames[::-1]))
-            walked.sample_data.update((f["token"], f) for f in frames)
-            walked.sample_data.update((sd["token"], sd) for sd, _, _ in chain)
     for scene, sample in rejected:
         _reference_reject(nusc, scene, sample, cfg, skipped)
     decoded, bad = _decode(blobs, cfg.radar.filter)
@@ -398,8 +417,8 @@ def _invert_rigid(m: np.ndarray) -> np.ndarray:
 
 
 def _assemble(nusc, kf, sweeps, decoded, anns, index, pose_list, calib_list) -> KeyframeBatch:
-    poses = [get_record(nusc, "ego_pose", t, "a sample_data") for t in pose_list]
-    calibs = [get_record(nusc, "calibrated_sensor", t, "a sample_data") for t in calib_list]
+    poses = records_of(nusc, "ego_pose", pose_list, "a sample_data")
+    calibs = records_of(nusc, "calibrated_sensor", calib_list, "a sample_data")
     pose_m = transform_matrices(_floats(poses, "translation", 3), _floats(poses, "rotation", 4))
     calib_m = transform_matrices(_floats(calibs, "translation", 3), _floats(calibs, "rotation", 4))
     _, samples, cams, cam_calib, cam_pose, t_prev, prev_pose, t_next, next_pose, can = (list(c) for c in zip(*kf))

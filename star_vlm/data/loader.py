@@ -83,6 +83,13 @@ def camera_frame(nusc: NuScenes, token: str) -> CameraFrame:
                        transform_matrix(cs["translation"], cs["rotation"]), _pose(nusc, sd))
 
 
+def too_few_frames(nusc: NuScenes, camera_token: str, found: int, count: int, stride: int) -> SampleError:
+    """The error of a keyframe with only `found` of `count` camera frames (frames.at_scene_start=skip)."""
+    table = Path(nusc.dataroot) / nusc.version / "sample_data.json"
+    return SampleError(f"{table}: sample_data {camera_token}: only {found} of {count} camera frames before the "
+                       f"keyframe at stride {stride} (frames.at_scene_start=skip)", table)
+
+
 def temporal_tokens(nusc: NuScenes, camera_token: str, count: int, stride: int, at_scene_start: str) -> list[str]:
     """K camera tokens ending at camera_token, oldest first, `stride` prev links apart."""
     tokens = [camera_token]
@@ -97,9 +104,7 @@ def temporal_tokens(nusc: NuScenes, camera_token: str, count: int, stride: int, 
             tokens.append(current)
             continue
         if at_scene_start == "skip":
-            table = Path(nusc.dataroot) / nusc.version / "sample_data.json"
-            raise SampleError(f"{table}: sample_data {camera_token}: only {len(tokens)} of {count} camera frames "
-                              f"before the keyframe at stride {stride} (frames.at_scene_start=skip)", table)
+            raise too_few_frames(nusc, camera_token, len(tokens), count, stride)
         tokens.extend([tokens[-1]] * (count - len(tokens)))
     return tokens[::-1]
 

@@ -5,6 +5,8 @@ import contextlib
 import gc
 import io
 import json
+import operator
+import weakref
 from pathlib import Path
 
 import numpy as np
@@ -82,6 +84,27 @@ def get_record(nusc: NuScenes, table: str, token: str, context: str) -> dict:
     except KeyError:
         raise StarVLMError(f"{Path(nusc.dataroot) / nusc.version / (table + '.json')}: no record with token "
                            f"'{token}' (referred to by {context})") from None
+
+
+_RECORDS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()  # nusc -> {table: {token: record}}
+
+
+def token_records(nusc: NuScenes, table: str) -> dict[str, dict]:
+    """token -> record of one table, built once per NuScenes object (a dict look-up instead of `nusc.get`, whose two
+    method calls per look-up made a sixth of the batch loader's time). Missing tokens raise KeyError, as nusc.get."""
+    tables = _RECORDS.setdefault(nusc, {})
+    if table not in tables:
+        rows = getattr(nusc, table)
+        tables[table] = dict(zip(map(operator.itemgetter("token"), rows), rows))
+    return tables[table]
+
+
+def records_of(nusc: NuScenes, table: str, tokens: list[str], context: str) -> list[dict]:
+    """`get_record` of each token through `token_records`: the same records, the same error."""
+    try:
+        return list(map(token_records(nusc, table).__getitem__, tokens))
+    except KeyError:
+        return [get_record(nusc, table, t, context) for t in tokens]
 
 
 def rotation_matrices(rotation_wxyz: np.ndarray) -> np.ndarray:
