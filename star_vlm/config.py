@@ -79,14 +79,17 @@ class DopplerParams(StrictModel):
 
 class LidarSurfaceParams(StrictModel):
     """Filter `lidar_surface` (docs/FILTERS.md): a lidar surface at the point's ground-plane position, seen by the
-    camera; a static-looking point persistent over earlier radar sweeps; strict Doppler; `boxes`; optionally the
-    radar's line of sight."""
+    camera over the lidar and box occluders on its ray (`seen_fraction`); a static-looking point persistent over
+    earlier radar sweeps; strict Doppler; `boxes` for a point on a box."""
 
     bev_radius_m: float = pydantic.Field(0.4, gt=0.0)  # ground-plane search radius at 0 m radar range ...
     bev_radius_per_m: float = pydantic.Field(0.02, ge=0.0)  # ... growing by this per metre of range ...
     bev_radius_max_m: float = pydantic.Field(1.5, gt=0.0)  # ... up to this
     min_surface_points: int = pydantic.Field(1, ge=0)  # fewer non-ground lidar points in the radius: free space
-    visible_fraction: float = pydantic.Field(0.5, ge=0.0, le=1.0)  # share of them the camera must see (0: not tested)
+    keep_beyond_lidar: bool = False  # a point farther than the lidar reaches on its bearing is not dropped for that
+    beyond_bearing_deg: float = pydantic.Field(1.0, gt=0.0, le=10.0)  # bearing bins of that reach (and the 2 beside)
+    beyond_margin_m: float = pydantic.Field(2.0, ge=0.0)  # farther than the reach by more than this
+    visible_fraction: float = pydantic.Field(0.0, ge=0.0, le=1.0)  # share of them the camera must see (0: not tested)
     cell_px: float = pydantic.Field(4.0, gt=0.0)  # z-buffer cell, original image pixels
     window_cells: tuple[int, int] = (3, 9)  # (u, v) cells the z-buffer minimum spreads over (rings are ~30 px apart)
     depth_margin_m: float = pydantic.Field(0.5, ge=0.0)  # a lidar point this much deeper than the z-buffer is hidden
@@ -95,11 +98,12 @@ class LidarSurfaceParams(StrictModel):
     persistence_radius_m: float = pydantic.Field(0.3, gt=0.0)  # global x-y search radius at 0 m range ...
     persistence_radius_per_m: float = pydantic.Field(0.01, ge=0.0)  # ... growing by this per metre of range
     min_persistent_sweeps: int = pydantic.Field(0, ge=0)  # earlier sweeps with a static detection there (0: no test)
-    line_of_sight: bool = True  # drop a point whose lidar surface a nearer lidar point hides from the camera
-    shadow_tube_m: float = pydantic.Field(0.3, gt=0.0)  # half-width (ground plane) of the camera ray tested
+    seen_fraction: float = pydantic.Field(0.5, ge=0.0, le=1.0)  # share of its surface's heights in view (0: no test)
+    max_time_offset_s: float = pydantic.Field(0.04, ge=0.0)  # radar sweep vs camera: half the ARS 408's 13 Hz period
+    shadow_bearing_deg: float = pydantic.Field(0.2, gt=0.0, le=10.0)  # occluders: the ray's bearing bin, 2 beside
+    lidar_ring_spacing_deg: float = pydantic.Field(1.33, ge=0.0)  # an occluder's top: up to one ring over its lidar
     shadow_margin_m: float = pydantic.Field(2.0, ge=0.0)  # the ray is tested up to the point's distance - this
     shadow_reach_m: float = pydantic.Field(80.0, gt=0.0)  # and no farther than this from the camera
-    shadow_band_m: float = pydantic.Field(0.2, ge=0.0)  # height band around the rays to the surface's lowest/highest
     doppler: DopplerParams = DopplerParams()
     boxes: BoxesParams = BoxesParams()
 

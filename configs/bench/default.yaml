@@ -40,12 +40,15 @@ filter:                  # radar occlusion filter (docs/FILTERS.md); name select
   combined:              # boxes (not for rcs >= strong_return_rcs_dbsm) AND doppler AND lidar_depth (docs/FILTERS.md)
     strong_return_rcs_dbsm: 10.0   # null: boxes judge every point
     use_lidar: auto      # auto: where the sample has LIDAR_TOP | always | never
-  lidar_surface:         # lidar surface at the point, seen by the camera, persistent radar, strict doppler, boxes
+  lidar_surface:         # surface at the point (lidar or box) seen by the camera over the occluders, doppler, boxes
     bev_radius_m: 0.4    # ground-plane radius for lidar surface points: 0.4 m + 0.02 m per m of range, up to 1.5 m
     bev_radius_per_m: 0.02
     bev_radius_max_m: 1.5
     min_surface_points: 1
-    visible_fraction: 0.5          # that share of the surface must pass the lidar z-buffer of the camera (0: off)
+    keep_beyond_lidar: false       # true: beyond the lidar's reach on its bearing the radar, boxes and horizon decide
+    beyond_bearing_deg: 1.0
+    beyond_margin_m: 2.0
+    visible_fraction: 0.0          # that share of the surface must pass the lidar z-buffer of the camera (0: off)
     cell_px: 4.0
     window_cells: [3, 9]
     depth_margin_m: 0.5
@@ -54,11 +57,12 @@ filter:                  # radar occlusion filter (docs/FILTERS.md); name select
     persistence_radius_m: 0.3      # + 0.01 m per m of range
     persistence_radius_per_m: 0.01
     min_persistent_sweeps: 0       # 0: no persistence test; 3 where the radar has false alarms (docs/FILTERS.md)
-    line_of_sight: true            # nearer lidar surface in the camera's view of the point's surface drops it
-    shadow_tube_m: 0.3
+    seen_fraction: 0.5             # share of the point's surface heights the camera sees over the occluders on its ray
+    max_time_offset_s: 0.04        # a point on a moving box, moved this long with it, must stay in the image
+    shadow_bearing_deg: 0.2        # occluders of a ray: lidar points in its bearing bin and the two beside it
+    lidar_ring_spacing_deg: 1.33   # HDL-32E: 32 rings over 41.3 deg; an occluder may reach one ring over its lidar
     shadow_margin_m: 2.0
     shadow_reach_m: 80.0
-    shadow_band_m: 0.2
     doppler:
       velocity_tolerance_mps: 0.5
       box_margin_m: 1.0

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from star_vlm.audit.projection_error import TruePixels, true_pixels_batch
+from star_vlm.audit.shared_lidar import SharedLidarSource
 from star_vlm.audit.truth import (
     AnnotationMotion, EgoMotion, RadarTruth, anno_radial_velocity_truth_mps, camera_velocity_global_mps,
     radar_truth_path, read_annotation_motion, read_ego_motion, read_radar_truth, truth_root,
@@ -165,15 +166,14 @@ def anno_rows(run: PipelineRun, anno_truth: dict[str, AnnotationMotion],
 
 
 def score_filters(run: PipelineRun, inputs: FilterInputs, names: tuple[str, ...]) -> FilterVerdicts:
-    """Keep masks of the named filters on the run's points; the configured filter's is the pipeline's own."""
+    """Keep masks of the named filters on the run's points; the configured filter's is the pipeline's own verdict
+    (not computed again: its time is the pipeline's, NaN here; tests/audit check it equals the registry's)."""
     kept, seconds = {}, {}
+    configured = get_filter(run.cfg.filter.name).name
     for name in names:
         t0 = time.perf_counter()
-        kept[name] = apply_filter(run.cfg.filter, inputs, name)
-        seconds[name] = time.perf_counter() - t0
-    configured = get_filter(run.cfg.filter.name).name
-    if configured in kept and not np.array_equal(kept[configured], run.radar.kept):
-        raise StarVLMError(f"filter '{configured}' gave another verdict in the audit than in the pipeline")
+        kept[name] = run.radar.kept if name == configured else apply_filter(run.cfg.filter, inputs, name)
+        seconds[name] = float("nan") if name == configured else time.perf_counter() - t0
     nusc = inputs.lidar_source.nusc if inputs.lidar_source is not None else None
     lidar_keyframes = 0 if nusc is None else sum(LIDAR_CHANNEL in nusc.get("sample", t)["data"]
                                                   for t in run.batch.sample_tokens)
@@ -188,7 +188,8 @@ def collect(dataroot: str | Path, version: str, cfg: BenchConfig,
     nusc = open_nuscenes(dataroot, version)
     ego_truth = read_ego_motion(dataroot, version)
     anno_truth = read_annotation_motion(dataroot, version)
-    run = run_pipeline(dataroot, version, cfg, nusc=nusc) if run is None else run  # the main job passes its run
+    lidar = SharedLidarSource(nusc)  # what the pipeline's filter reads of the lidar, the audit's filters reuse
+    run = run_pipeline(dataroot, version, cfg, nusc=nusc, lidar=lidar) if run is None else run  # main job: its run
     if not len(run):
         reasons = "; ".join(s.reason for s in run.skipped[:3])
         raise StarVLMError(f"{dataroot / version}: no keyframe could be audited ({len(run.skipped)} skipped: "
@@ -198,7 +199,7 @@ def collect(dataroot: str | Path, version: str, cfg: BenchConfig,
         raise StarVLMError(f"{dataroot / 'truth' / version / 'ego_motion.json'}: no record for camera "
                            f"sample_data '{missing[0]}'")
     ego = [ego_truth[t] for t in run.batch.camera_tokens]
-    inputs = filter_inputs(run, LidarSource(nusc))
+    inputs = filter_inputs(run, lidar)
     radar = radar_points(run, inputs, nusc, dataroot, anno_truth)
     anno, no_velocity = anno_rows(run, anno_truth, ego)
     verdicts = score_filters(run, inputs, filter_names)

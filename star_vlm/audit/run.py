@@ -25,7 +25,8 @@ NOTES = {
               "projected per truth kind; range bins by radar range; qa_records_not_visible_fraction = share of the "
               "radar QA records the bench would write (radial velocity, and motion where dyn_prop is known) whose "
               "point is truly not visible; radial_velocity_mae_mps = label vs truth on the kept points; "
-              "filter.<name>.seconds = its keep mask's wall time (lidar loading counted in the first lidar filter); "
+              "filter.<name>.seconds = its keep mask's wall time (lidar loading counted in the first lidar filter; "
+              "null for the configured filter, whose verdict is the pipeline's own); "
               "lidar_keyframes_count = 0: the lidar filters had no lidar and kept every point",
     "radar_labels": "points kept by the configured filter; label = (x vx + y vy) / r from the pcd, truth = "
                     "radial_velocity_mps relative to the RADAR (the QA text says 'relative to the camera'); "

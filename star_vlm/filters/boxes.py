@@ -45,6 +45,10 @@ def ray_entry_fraction(inputs: FilterInputs) -> tuple[np.ndarray, np.ndarray, np
 
 def boxes_keep(inputs: FilterInputs, params: BoxesParams) -> np.ndarray:
     """(N,) bool: kept unless a box it is not on is entered more than depth_margin_m before it along its ray."""
+    return inputs.memo(("boxes", repr(params)), lambda: _boxes_keep(inputs, params)).copy()
+
+
+def _boxes_keep(inputs: FilterInputs, params: BoxesParams) -> np.ndarray:
     point, box, t_enter = ray_entry_fraction(inputs)
     on_point, on_box = on_box_pairs(inputs, params.on_box_margin_m)
     n_box = max(len(inputs.batch.ann_tokens), 1)

@@ -14,6 +14,10 @@ from star_vlm.filters.inputs import FilterInputs
 
 def on_box_pairs(inputs: FilterInputs, margin_m: float) -> tuple[np.ndarray, np.ndarray]:
     """(point, box) pairs where the point's global x-y position is inside the box footprint grown by margin_m."""
+    return inputs.memo(("on_box_pairs", margin_m), lambda: _on_box_pairs(inputs, margin_m))
+
+
+def _on_box_pairs(inputs: FilterInputs, margin_m: float) -> tuple[np.ndarray, np.ndarray]:
     batch = inputs.batch
     point, box = inputs.box_pairs
     rel = inputs.global_xyz_m[point] - batch.ann_center_global_m[box]
@@ -25,6 +29,10 @@ def on_box_pairs(inputs: FilterInputs, margin_m: float) -> tuple[np.ndarray, np.
 
 def doppler_keep(inputs: FilterInputs, params: DopplerParams) -> np.ndarray:
     """(N,) bool: |v_r,comp| within the tolerance, or within it of the radial velocity of a box the point is on."""
+    return inputs.memo(("doppler", repr(params)), lambda: _doppler_keep(inputs, params)).copy()
+
+
+def _doppler_keep(inputs: FilterInputs, params: DopplerParams) -> np.ndarray:
     v_r = inputs.radial_velocity_comp_mps
     keep = np.abs(v_r) <= params.velocity_tolerance_mps
     point, box = on_box_pairs(inputs, params.box_margin_m)

@@ -3,10 +3,11 @@
 Holds the projected radar points (pixels, depth, owner keyframe and sweep, pcd rows) and derives on first use what
 some filters need: camera- and global-frame positions, the compensated radial velocity, point x box pairs of the
 same keyframe, and the lidar sweeps of the batch projected into each keyframe camera (loaded lazily, once per
-setting, through `star_vlm.data.lidar.LidarSource`).
+setting, through `star_vlm.data.lidar.LidarSource`); `memo` keeps the steps several filters share.
 """
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import cached_property
 
@@ -30,7 +31,7 @@ class FilterInputs:
     points: np.ndarray  # (N, 18) radar-frame pcd rows (RADAR_COLUMNS)
     point_sweep: np.ndarray  # (N,) int64 row of the batch's sweeps
     lidar_source: LidarSource | None = None
-    _lidar_cache: dict = field(default_factory=dict, repr=False, compare=False)
+    _cache: dict = field(default_factory=dict, repr=False, compare=False)
 
     def __len__(self) -> int:
         return len(self.depth_m)
@@ -86,15 +87,22 @@ class FilterInputs:
         box = box_start[self.keyframe][point] + np.arange(len(point)) - first
         return point, box
 
+    def memo(self, key: tuple, compute: Callable[[], object]):
+        """compute() once per key on these inputs: a step that several filters share (e.g. `boxes` inside
+        `combined` and `lidar_surface`); callers must not modify what it returns."""
+        if key not in self._cache:
+            self._cache[key] = compute()
+        return self._cache[key]
+
     def earlier_radar(self, sweeps: int) -> RadarHistory:
         """Up to `sweeps` earlier radar sweeps per keyframe, global frame (cached per count)."""
         if self.lidar_source is None:
             raise StarVLMError("this radar filter needs the earlier radar sweeps, but the pipeline was given no "
                                "sweep source (pass lidar=LidarSource(nusc) to radar_queries_batch)")
         key = ("radar", sweeps)
-        if key not in self._lidar_cache:
-            self._lidar_cache[key] = self.lidar_source.earlier_radar(self.batch, sweeps)
-        return self._lidar_cache[key]
+        if key not in self._cache:
+            self._cache[key] = self.lidar_source.earlier_radar(self.batch, sweeps)
+        return self._cache[key]
 
     def lidar(self, sweeps: int, move_with_boxes: bool) -> LidarBatch:
         """The batch's LIDAR_TOP sweeps in each keyframe camera (cached per setting)."""
@@ -102,6 +110,6 @@ class FilterInputs:
             raise StarVLMError("this radar filter needs the LIDAR_TOP sweeps, but the pipeline was given no lidar "
                                "source (pass lidar=LidarSource(nusc) to radar_queries_batch)")
         key = (sweeps, move_with_boxes)
-        if key not in self._lidar_cache:
-            self._lidar_cache[key] = self.lidar_source.project(self.batch, sweeps, move_with_boxes)
-        return self._lidar_cache[key]
+        if key not in self._cache:
+            self._cache[key] = self.lidar_source.project(self.batch, sweeps, move_with_boxes)
+        return self._cache[key]

@@ -70,6 +70,10 @@ def closer_lidar_counts(inputs: FilterInputs, lidar: LidarBatch, window_px: floa
 
 def lidar_depth_keep(inputs: FilterInputs, params: LidarDepthParams) -> np.ndarray:
     """(N,) bool: occluded when at least min_lidar_points lidar points in its window are closer by the margin."""
+    return inputs.memo(("lidar_depth", repr(params)), lambda: _lidar_depth_keep(inputs, params)).copy()
+
+
+def _lidar_depth_keep(inputs: FilterInputs, params: LidarDepthParams) -> np.ndarray:
     lidar = inputs.lidar(params.sweeps, params.move_with_boxes)
     _, closer = closer_lidar_counts(inputs, lidar, params.window_px, params.depth_margin_m)
     return closer < params.min_lidar_points

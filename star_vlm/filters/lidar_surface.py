@@ -1,29 +1,31 @@
-"""Filter `lidar_surface`: keep a radar point only where the lidar shows a surface there that the camera sees, and
-the radar saw it before.
+"""Filter `lidar_surface`: keep a radar point only where a surface stands at its place (LIDAR_TOP or an annotated
+box shows it) and the camera sees enough of that surface over whatever stands in front of it.
 
-A 2-D radar reports no height, so each radar point is lifted to the surfaces LIDAR_TOP sees at its ground-plane
-position (non-ground lidar points within a radius growing with range, at any height). A point is kept only if
-- (surface) at least `min_surface_points` such lidar points exist: a point in free space is clutter or a ghost,
-  and a point beyond the lidar's reach is not confirmed (dropped);
-- (camera, optional: `visible_fraction` > 0) that share of them is camera-visible in a sparse z-buffer of the
-  keyframe's projected non-ground lidar points (min depth per `cell_px` cell, spread over `window_cells` cells);
-- (line of sight, `line_of_sight`) no lidar point within `shadow_tube_m` of the camera's ray to it (ground plane),
-  nearer by more than `shadow_margin_m`, lies in the height band through which the camera sees the point's lidar
-  surface (rays from the camera to the surface's lowest and highest lidar point, +- `shadow_band_m`): the truth
-  scatterer may be anywhere on that surface, so a surface the camera sees only in part is dropped;
-- (persistence) a static-looking point has a static-looking detection within a radius (global x-y, growing with
-  range) in at least `min_persistent_sweeps` of the `history_sweeps` earlier radar sweeps: false alarms are
-  uniform and independent sweep to sweep, surfaces are not (moving-looking points must match a box, next test);
-- (doppler) on an annotated box of known velocity (footprint + `doppler.box_margin_m`) its compensated radial
-  velocity matches that box, elsewhere it is static (within `doppler.velocity_tolerance_mps`);
-- (boxes) the `boxes` rule keeps it (not behind an annotated box it is not on).
-Batched over keyframes: k-d trees in the ground plane with keyframes side by side, scatter-min z-buffer and
-min/max reductions with `np.minimum.at`; per keyframe only the table walk of the sweep readers is Python.
+A 2-D radar reports no height, so each radar point is lifted to the surfaces at its ground-plane position: the
+annotated box whose footprint (+ `boxes.on_box_margin_m`) holds it, else the non-ground lidar points within a radius
+growing with range (at any height). A point is kept only if
+- (surface) it lies on a box or at least `min_surface_points` such lidar points exist: a point in free space is
+  clutter or a ghost; a point beyond the lidar's reach is not confirmed (dropped) unless `keep_beyond_lidar`;
+- (camera z-buffer, optional: `visible_fraction` > 0) that share of its lidar points passes a sparse z-buffer of
+  the keyframe's projected non-ground lidar points (min depth per `cell_px` cell, spread over `window_cells` cells);
+- (doppler) on a box of known velocity (footprint + `doppler.box_margin_m`) its compensated radial velocity matches
+  that box, elsewhere it is static (within `doppler.velocity_tolerance_mps`);
+- (boxes) on a box: the `boxes` rule keeps it (the camera ray at the radar's height enters no other box first);
+- (in the image) on a box of known velocity: moved with it by +- `max_time_offset_s` (radar sweep vs camera) it
+  still projects inside the image;
+- (persistence, optional: `min_persistent_sweeps` > 0) a static-looking point has a static-looking detection
+  within a radius (global x-y, growing with range) in that many of the `history_sweeps` earlier radar sweeps;
+- (seen) at least `seen_fraction` of its surface's height band is in the camera's view (`star_vlm.filters.sight`):
+  the band is its box's bottom..top, else the ground up to its highest lidar point (surfaces stand on the ground,
+  where their base is the radar's strongest reflector); occluders are the lidar points on the camera's ray (their
+  top up to one `lidar_ring_spacing_deg` ring over them) and the annotated boxes it crosses, never the point's own
+  box, standing on the ground; the image's top and bottom edges bound the view.
+Batched over keyframes: k-d trees and bearing bins in the ground plane with keyframes side by side, reductions with
+`np.minimum.at` / `np.maximum.at`; per keyframe only the table walk of the sweep readers is Python.
 """
 from __future__ import annotations
 
 import numpy as np
-from scipy.ndimage import minimum_filter
 from scipy.spatial import cKDTree
 
 from star_vlm.config import LidarSurfaceParams
@@ -32,9 +34,10 @@ from star_vlm.filters.boxes import boxes_keep
 from star_vlm.filters.doppler import on_box_pairs
 from star_vlm.filters.inputs import FilterInputs
 from star_vlm.filters.lidar_rules import GROUND_HEIGHT_M
-
-KEYFRAME_SHIFT_M = 1.0e5  # keyframes side by side in the ground plane, farther apart than any search reach
-
+from star_vlm.filters.sight import (
+    KEYFRAME_SHIFT_M, ball_pairs, beyond_lidar_reach, ground_plane_xy, lowest_seen_height_boxes,
+    lowest_seen_height_lidar, own_box, own_box_entry_m, seen_share, stays_in_image,
+)
 
 def lidar_camera_xyz_m(lidar: LidarBatch, intrinsic: np.ndarray) -> np.ndarray:
     """(L, 3) camera-frame position of each projected lidar point, from its pixel and depth (the exact inverse)."""
@@ -43,81 +46,43 @@ def lidar_camera_xyz_m(lidar: LidarBatch, intrinsic: np.ndarray) -> np.ndarray:
     return np.einsum("lij,lj->li", k_inv, uv1) * lidar.depth_m[:, None]
 
 
-def ground_plane_xy(xyz_camera_m: np.ndarray, keyframe: np.ndarray, camera_from_global: np.ndarray) -> np.ndarray:
-    """(N, 2) coordinates in the ground plane (orthogonal to global up, seen in each keyframe camera), keyframes
-    shifted side by side."""
-    up = camera_from_global[:, :3, 2]  # global z in each camera frame
-    forward = np.array([0.0, 0.0, 1.0]) - up[:, 2:3] * up
-    forward /= np.linalg.norm(forward, axis=1, keepdims=True)
-    side = np.cross(up, forward)
-    p = xyz_camera_m
-    return np.column_stack([np.sum(p * forward[keyframe], axis=1) + keyframe * KEYFRAME_SHIFT_M,
-                            np.sum(p * side[keyframe], axis=1)])
-
-
-def camera_visible(lidar: LidarBatch, occluder: np.ndarray, image_size_px: np.ndarray, p: LidarSurfaceParams,
-                   keyframes: int) -> np.ndarray:
-    """(L,) bool: lidar point not deeper than the z-buffer of the `occluder` points around its pixel by
-    depth_margin_m + depth_margin_rel * depth."""
+def camera_visible(lidar: LidarBatch, occluder: np.ndarray, which: np.ndarray, image_size_px: np.ndarray,
+                   p: LidarSurfaceParams) -> np.ndarray:
+    """(len(which),) bool: lidar point `which` not deeper than the sparse z-buffer of the `occluder` points (min
+    depth per cell_px cell, spread over window_cells cells around its own) by depth_margin_m + depth_margin_rel *
+    depth. The z-buffer is kept as sorted occupied cells and read at the window's cells of the points asked."""
     width, height = image_size_px.max(axis=0, initial=1.0)
     nu, nv = int(np.ceil(width / p.cell_px)), int(np.ceil(height / p.cell_px))
     cu = np.clip((lidar.uv_px[:, 0] // p.cell_px).astype(np.int64), 0, nu - 1)
     cv = np.clip((lidar.uv_px[:, 1] // p.cell_px).astype(np.int64), 0, nv - 1)
     cell = (lidar.keyframe * nv + cv) * nu + cu
-    nearest = np.full(keyframes * nv * nu, np.inf)
-    np.minimum.at(nearest, cell[occluder], lidar.depth_m[occluder])
-    nearest = minimum_filter(nearest.reshape(keyframes, nv, nu), size=(1, p.window_cells[1], p.window_cells[0]),
-                             mode="constant", cval=np.inf).ravel()
-    return lidar.depth_m <= nearest[cell] + p.depth_margin_m + p.depth_margin_rel * lidar.depth_m
-
-
-def _ball_pairs(tree: cKDTree, query: np.ndarray, radius: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
-    hits = tree.query_ball_point(query, r=radius)
-    lengths = np.fromiter(map(len, hits), dtype=np.int64, count=len(query))
-    flat = np.fromiter((i for h in hits for i in h), dtype=np.int64, count=int(lengths.sum()))
-    return np.repeat(np.arange(len(query)), lengths), flat
+    order = np.argsort(cell[occluder], kind="stable")
+    keys, first = np.unique(cell[occluder][order], return_index=True)
+    if not len(keys):
+        return np.ones(len(which), dtype=bool)
+    nearest = np.minimum.reduceat(lidar.depth_m[occluder][order], first)
+    best = np.full(len(which), np.inf)
+    u0, v0, k0 = cu[which], cv[which], lidar.keyframe[which]
+    half_u, half_v = p.window_cells[0] // 2, p.window_cells[1] // 2
+    for dv in range(-half_v, p.window_cells[1] - half_v):  # the window's cells, each for every point at once
+        for du in range(-half_u, p.window_cells[0] - half_u):
+            u, v = u0 + du, v0 + dv
+            key = (k0 * nv + v) * nu + u
+            pos = np.minimum(np.searchsorted(keys, key), len(keys) - 1)
+            found = (u >= 0) & (u < nu) & (v >= 0) & (v < nv) & (keys[pos] == key)
+            best[found] = np.minimum(best[found], nearest[pos[found]])
+    depth = lidar.depth_m[which]
+    return depth <= best + p.depth_margin_m + p.depth_margin_rel * depth
 
 
 def camera_height_m(lidar: LidarBatch, xyz_camera_m: np.ndarray, up_camera: np.ndarray, keyframes: int) -> np.ndarray:
-    """(B,) camera height above the ego ground of each keyframe: the (lower) median over its lidar points of
-    ego z - up . p (the same for every point of a rigid sweep); 0 where a keyframe has no lidar."""
-    offset = lidar.height_ego_m - np.sum(xyz_camera_m * up_camera[lidar.keyframe], axis=1)
-    order = np.lexsort((offset, lidar.keyframe))
-    count = np.bincount(lidar.keyframe, minlength=keyframes)
-    start = np.cumsum(count) - count
+    """(B,) camera height above the ego ground of each keyframe: ego z - up . p of its first lidar point (the same
+    for every point of a rigid sweep); 0 where a keyframe has no lidar."""
+    first = np.searchsorted(lidar.keyframe, np.arange(keyframes))
+    has = np.bincount(lidar.keyframe, minlength=keyframes) > 0
     out = np.zeros(keyframes)
-    has = count > 0
-    out[has] = offset[order[start[has] + (count[has] - 1) // 2]]
-    return out
-
-
-def occluded_from_camera(inputs: FilterInputs, rows: np.ndarray, lidar_xy: np.ndarray, lidar_height_m: np.ndarray,
-                         camera_height: np.ndarray, low_m: np.ndarray, high_m: np.ndarray,
-                         p: LidarSurfaceParams) -> np.ndarray:
-    """(len(rows),) bool for the radar points `rows`: a lidar point within shadow_tube_m (ground plane) of the
-    camera's ray to the radar point, nearer than its distance - shadow_margin_m, lies in the height band the camera
-    looks through to see the point's lidar surface (its heights low_m .. high_m, +- shadow_band_m): it hides at
-    least part of that surface."""
-    n, tube, keyframe = len(rows), p.shadow_tube_m, inputs.keyframe[rows]
-    cam_xy = np.column_stack([keyframe * KEYFRAME_SHIFT_M, np.zeros(n)])
-    point_xy = ground_plane_xy(inputs.camera_xyz_m[rows], keyframe, inputs.batch.camera_from_global)
-    length = np.linalg.norm(point_xy - cam_xy, axis=1)
-    steps = np.floor(np.clip(length - p.shadow_margin_m, 0.0, p.shadow_reach_m) / tube).astype(np.int64)
-    owner = np.repeat(np.arange(n), steps)
-    along = (np.arange(int(steps.sum())) - np.repeat(np.cumsum(steps) - steps, steps) + 1) * tube
-    direction = np.divide(point_xy - cam_xy, length[:, None], out=np.zeros((n, 2)), where=length[:, None] > 0)
-    samples = cam_xy[owner] + along[:, None] * direction[owner]
-    out = np.zeros(n, dtype=bool)
-    if not len(samples) or not len(lidar_xy):
-        return out
-    sample, hit = _ball_pairs(cKDTree(lidar_xy, balanced_tree=False, compact_nodes=False), samples, tube)
-    q = owner[sample]
-    fraction = along[sample] / length[q]
-    h_cam = camera_height[keyframe[q]]
-    lo = h_cam + (low_m[rows][q] - h_cam) * fraction - p.shadow_band_m
-    hi = h_cam + (high_m[rows][q] - h_cam) * fraction + p.shadow_band_m
-    blocks = (lidar_height_m[hit] >= lo) & (lidar_height_m[hit] <= hi)
-    out[q[blocks]] = True
+    i = first[has]
+    out[has] = lidar.height_ego_m[i] - np.sum(xyz_camera_m[i] * up_camera[has], axis=1)
     return out
 
 
@@ -153,7 +118,7 @@ def persistent(inputs: FilterInputs, rows: np.ndarray, p: LidarSurfaceParams) ->
     tree = cKDTree(side_by_side(history.xy_global_m[still], history.keyframe[still]), balanced_tree=False,
                    compact_nodes=False)
     radius = p.persistence_radius_m + p.persistence_radius_per_m * inputs.range_m[rows]
-    point, hit = _ball_pairs(tree, side_by_side(inputs.global_xyz_m[rows, :2], inputs.keyframe[rows]), radius)
+    point, hit = ball_pairs(tree, side_by_side(inputs.global_xyz_m[rows, :2], inputs.keyframe[rows]), radius)
     base = int(history.sweep.max(initial=0)) + 1
     pairs = np.unique(point * base + history.sweep[still][hit])  # one vote per earlier sweep
     votes = np.bincount(pairs // base, minlength=len(rows))
@@ -167,28 +132,63 @@ def lidar_surface_keep(inputs: FilterInputs, p: LidarSurfaceParams) -> np.ndarra
     if not n or not len(lidar):
         return np.zeros(n, dtype=bool)
     batch = inputs.batch
-    solid = lidar.height_ego_m >= GROUND_HEIGHT_M
+    solid = np.flatnonzero(lidar.height_ego_m >= GROUND_HEIGHT_M)
     xyz = lidar_camera_xyz_m(lidar, batch.intrinsic)
-    xy = ground_plane_xy(xyz, lidar.keyframe, batch.camera_from_global)
-    idx = np.flatnonzero(solid)
-    tree = cKDTree(xy[idx], balanced_tree=False, compact_nodes=False)
+    lidar_xy = ground_plane_xy(xyz[solid], lidar.keyframe[solid], batch.camera_from_global)
+    point_xy = ground_plane_xy(inputs.camera_xyz_m, inputs.keyframe, batch.camera_from_global)
     radius = np.minimum(p.bev_radius_m + p.bev_radius_per_m * inputs.range_m, p.bev_radius_max_m)
-    owner, hit = _ball_pairs(tree, ground_plane_xy(inputs.camera_xyz_m, inputs.keyframe, batch.camera_from_global),
-                             radius)
+    owner, hit = ball_pairs(cKDTree(lidar_xy, balanced_tree=False, compact_nodes=False), point_xy, radius)
     count = np.bincount(owner, minlength=n)
-    keep = count >= p.min_surface_points
+    own = own_box(inputs, p.boxes.on_box_margin_m)
+    on_box = own >= 0
+    keep = on_box | (count >= p.min_surface_points)
+    if p.keep_beyond_lidar:  # no lidar there to deny a surface: the radar, boxes and the camera's horizon decide
+        keep |= beyond_lidar_reach(inputs.keyframe, point_xy, lidar.keyframe[solid], lidar_xy,
+                                   p.beyond_bearing_deg, p.beyond_margin_m)
     if p.visible_fraction > 0:
-        visible = camera_visible(lidar, solid, batch.image_size_px, p, len(batch))
-        keep &= np.bincount(owner, weights=visible[idx[hit]], minlength=n) >= p.visible_fraction * count
-    keep &= strict_doppler_keep(inputs, p) & boxes_keep(inputs, p.boxes)
+        visible = camera_visible(lidar, solid, solid[hit], batch.image_size_px, p)
+        keep &= on_box | (np.bincount(owner, weights=visible, minlength=n) >= p.visible_fraction * count)
+    keep &= strict_doppler_keep(inputs, p) & (~on_box | boxes_keep(inputs, p.boxes))
+    keep &= stays_in_image(inputs, own, p.max_time_offset_s)
     rows = np.flatnonzero(keep)  # the costlier tests on the survivors only
     keep[rows[~persistent(inputs, rows, p)]] = False
-    if p.line_of_sight:
-        height = lidar.height_ego_m[idx[hit]]
-        low, high = np.full(n, np.inf), np.full(n, -np.inf)
-        np.minimum.at(low, owner, height)
-        np.maximum.at(high, owner, height)
-        h_cam = camera_height_m(lidar, xyz, batch.camera_from_global[:, :3, 2], len(batch))
+    if p.seen_fraction > 0:
         rows = np.flatnonzero(keep)
-        keep[rows[occluded_from_camera(inputs, rows, xy[idx], lidar.height_ego_m[idx], h_cam, low, high, p)]] = False
+        keep[rows[seen_share_of(inputs, p, rows, lidar, xyz, solid, lidar_xy, point_xy, owner, hit, own)
+                  < p.seen_fraction]] = False
     return keep
+
+
+def seen_share_of(inputs: FilterInputs, p: LidarSurfaceParams, rows: np.ndarray, lidar: LidarBatch,
+                  xyz: np.ndarray, solid: np.ndarray, lidar_xy: np.ndarray, point_xy: np.ndarray, owner: np.ndarray,
+                  hit: np.ndarray, own: np.ndarray) -> np.ndarray:
+    """(len(rows),) share of each radar point's surface band (its box's heights on a box, else the ground up to the
+    highest of its lidar surface points, else its own height) that the camera sees over the lidar and box
+    occluders on its ray (`sight`; a point's own box and the lidar points on it never hide it), within the image's
+    top and bottom edges at its depth (level camera). solid: the non-ground lidar points (lidar_xy: theirs);
+    owner, hit: the (radar point, solid lidar point) pairs of its surface; own: each radar point's box or -1."""
+    batch, n = inputs.batch, len(inputs)
+    h_cam = camera_height_m(lidar, xyz, batch.camera_from_global[:, :3, 2], len(batch))
+    ground_z = batch.camera_position_global_m[:, 2] - h_cam  # global z of each keyframe's ego ground
+    low, high = np.zeros(n), np.full(n, -np.inf)  # a surface stands on the ground, up to its highest lidar point
+    np.maximum.at(high, owner, lidar.height_ego_m[solid[hit]])
+    bare = ~np.isfinite(high)  # no surface (min_surface_points 0): the radar point's own height
+    low[bare] = high[bare] = inputs.global_xyz_m[bare, 2] - ground_z[inputs.keyframe[bare]]
+    on = own >= 0
+    box_height = batch.ann_size_wlh_m[own[on], 2]
+    low[on] = batch.ann_center_global_m[own[on], 2] - box_height / 2 - ground_z[inputs.keyframe[on]]
+    high[on] = low[on] + box_height
+    b = inputs.keyframe[rows]
+    distance = np.linalg.norm(point_xy[rows] - np.column_stack([b * KEYFRAME_SHIFT_M, np.zeros(len(rows))]), axis=1)
+    nearer_than = np.minimum(distance - p.shadow_margin_m, own_box_entry_m(inputs, rows, own,
+                                                                           p.boxes.on_box_margin_m))
+    lowest = np.maximum(
+        lowest_seen_height_lidar(b, point_xy[rows], nearer_than, lidar.keyframe[solid], lidar_xy,
+                                 lidar.height_ego_m[solid], h_cam, p.shadow_bearing_deg, p.shadow_reach_m,
+                                 p.lidar_ring_spacing_deg),
+        lowest_seen_height_boxes(inputs, rows, own, h_cam, ground_z, p.shadow_margin_m))
+    k = batch.intrinsic[b]
+    depth_per_px = inputs.depth_m[rows] / k[:, 1, 1]  # heights at the point's depth within the image's rows
+    highest = h_cam[b] + depth_per_px * k[:, 1, 2]
+    lowest = np.maximum(lowest, h_cam[b] - depth_per_px * (batch.image_size_px[b, 1] - k[:, 1, 2]))
+    return seen_share(low[rows], high[rows], lowest, highest)

@@ -54,8 +54,8 @@ FILTERS: dict[str, Filter] = {f.name: f for f in (
     Filter("boxes", boxes_keep, False, "camera ray enters a nearer (or enclosing) annotated box"),
     Filter("doppler", doppler_keep, False, "compensated radial velocity matches neither static nor its box"),
     Filter("combined", combined_keep, False, "boxes AND doppler AND lidar_depth where lidar exists"),
-    Filter("lidar_surface", lidar_surface_keep, True, "lidar surface at the point, camera-visible, radar line of "
-           "sight, strict doppler, boxes"),
+    Filter("lidar_surface", lidar_surface_keep, True, "a surface at the point (lidar or box), enough of it seen "
+           "by the camera over lidar and box occluders, strict doppler, boxes"),
 )}
 
 

@@ -36,9 +36,11 @@ HISTORY = history(
 
 
 def keep(**overrides) -> list[bool]:
-    """The filter on the scene, persistence on (3 earlier sweeps) unless overridden."""
+    """The filter on the scene, persistence on (3 earlier sweeps) and occluder tops at their lidar points unless
+    overridden."""
     src = inputs(batch(2, [CAR]), POINTS, LIDAR, HISTORY)
-    return lidar_surface_keep(src, LidarSurfaceParams(**({"min_persistent_sweeps": 3} | overrides))).tolist()
+    defaults = {"min_persistent_sweeps": 3, "lidar_ring_spacing_deg": 0.0}
+    return lidar_surface_keep(src, LidarSurfaceParams(**(defaults | overrides))).tolist()
 
 
 def test_hand_scene_answer():
@@ -46,13 +48,13 @@ def test_hand_scene_answer():
 
 
 def test_each_rule_decides_its_point():
-    # the wall hides the post: the ray to its lowest lidar point (0.5 m at 40 m) is 0.375 m up at the wall's 30 m,
-    # to its highest 0.75 m; +- 0.2 m takes in the wall's lidar at 0.5 m. Over the low wall in keyframe 1 the ray to
-    # the sign (2.0 m) is 1.5 m up at 30 m: the 0.5 m wall is below the band
-    assert keep(line_of_sight=False, visible_fraction=0.0) == [True, False, True, True, False, True, False]
+    # the wall hides the post: with the camera on the ground (height 0) the wall's top lidar point (1.0 m at 30 m,
+    # 3/4 of the way) hides every height below 1.0 / 0.75 = 1.33 m at 40 m, the whole post (0..1.0 m). In
+    # keyframe 1 the 0.5 m wall hides up to 0.67 m of the sign's 0..3 m: 0.78 in view
+    assert keep(seen_fraction=0.0) == [True, False, True, True, False, True, False]
     # the camera z-buffer alone also hides the post: its lidar pixels (u 550, v 437.5 and 425) are within 3 x 9 cells
     # of 4 px of the wall's (u 550, v 433.3 and 416.7), 10 m nearer; the sign's (v 400, 375) are 8+ cells above it
-    assert keep(line_of_sight=False) == [True, False, False, True, False, True, False]
+    assert keep(seen_fraction=0.0, visible_fraction=0.5) == [True, False, False, True, False, True, False]
     # E has static detections in 2 earlier sweeps (sweep 4 counted once, the moving one not at all)
     assert keep(min_persistent_sweeps=2) == [True, False, False, True, False, True, True]
     assert keep(min_persistent_sweeps=0) == [True, False, False, True, False, True, True]
@@ -62,8 +64,75 @@ def test_each_rule_decides_its_point():
     assert keep(bev_radius_per_m=0.2, bev_radius_max_m=5.0)[1] is True
     assert keep(bev_radius_per_m=0.2, bev_radius_max_m=4.0)[1] is False
     # C's persistence radius at 40 m is 0.3 + 0.01 x 40 = 0.7 m: its detections 0.2 m away count; with 0.1 m they do not
-    assert keep(line_of_sight=False, visible_fraction=0.0, persistence_radius_m=0.1,
+    assert keep(seen_fraction=0.0, persistence_radius_m=0.1,
                 persistence_radius_per_m=0.0)[2] is False
+
+
+def _seen(points, lidar_rows, boxes=(), **params) -> list[bool]:
+    """lidar_surface on one keyframe (its defaults: no z-buffer, no persistence), occluder tops at their lidar
+    points unless overridden."""
+    src = inputs(batch(1, list(boxes)), points, world_lidar(lidar_rows, 1))
+    defaults = {"lidar_ring_spacing_deg": 0.0}
+    return lidar_surface_keep(src, LidarSurfaceParams(**(defaults | params))).tolist()
+
+
+WALL_40 = [(0, 40.0, 0.0, 0.5), (0, 40.0, 0.0, 1.5), (0, 40.0, 0.0, 2.5)]  # a wall at 40 m seen 0.5..2.5 m
+
+
+def test_a_nearer_lidar_surface_hides_the_lower_part_of_the_wall():
+    # the wall stands on the ground up to its highest lidar point (0..2.5 m); a 1.0 m high lidar point halfway
+    # (20 m) hides up to 1.0 / 0.5 = 2.0 m at 40 m: 0.5 of 2.5 m of wall in view
+    rows = WALL_40 + [(0, 20.0, 0.0, 1.0)]
+    point = [{"keyframe": 0, "xyz": (40.0, 0.0, 0.0)}]
+    assert _seen(point, rows, seen_fraction=0.19) == [True]
+    assert _seen(point, rows, seen_fraction=0.21) == [False]
+    assert _seen(point, WALL_40, seen_fraction=1.0) == [True]  # nothing on the ray: all of it in view
+    # 1.1 deg off the ray's bearing (more than its bin of 0.2 deg and the two beside it): no occluder
+    assert _seen(point, WALL_40 + [(0, 20.0, 0.4, 1.0)], seen_fraction=1.0) == [True]
+
+
+def test_an_occluder_may_reach_one_lidar_ring_over_its_highest_point():
+    # with rings 1.33 deg apart the 1.0 m lidar point at 20 m stands for a top up to 1.0 + 20 tan(1.33 deg) = 1.46 m,
+    # which hides up to 2.93 m at 40 m: the whole 0..2.5 m wall (without the ring: 0.2 of it in view)
+    rows = WALL_40 + [(0, 20.0, 0.0, 1.0)]
+    point = [{"keyframe": 0, "xyz": (40.0, 0.0, 0.0)}]
+    assert _seen(point, rows, seen_fraction=0.1) == [True]
+    assert _seen(point, rows, seen_fraction=0.1, lidar_ring_spacing_deg=1.33) == [False]
+    # rings 0.5 deg apart: top 1.17 m, hidden up to 2.35 m, (2.5 - 2.35) / 2.5 = 0.06 in view
+    assert _seen(point, rows, seen_fraction=0.05, lidar_ring_spacing_deg=0.5) == [True]
+    assert _seen(point, rows, seen_fraction=0.07, lidar_ring_spacing_deg=0.5) == [False]
+
+
+def test_a_parked_car_hides_the_wall_up_to_the_ray_over_its_roof():
+    # a 1.5 m car from 18 to 22 m on the ray: over its roof at its near end (t = 0.45) the camera sees down to
+    # 1.5 / 0.45 = 3.33 m at 40 m, over the far end 2.73 m: of the wall's 0..5.5 m, (5.5 - 3.33) / 5.5 = 0.39 in view
+    car = {"keyframe": 0, "centre": (20.0, 0.0, 0.75), "lwh": (4.0, 2.0, 1.5)}
+    rows = [(0, 40.0, 0.0, z) for z in (0.5, 3.0, 5.5)]
+    point = [{"keyframe": 0, "xyz": (40.0, 0.0, 0.0)}]
+    assert _seen(point, rows, [car], seen_fraction=0.38) == [True]
+    assert _seen(point, rows, [car], seen_fraction=0.40) == [False]
+    assert _seen(point, WALL_40, [car], seen_fraction=0.01) == [False]  # a wall no higher than 2.5 m: all hidden
+
+
+def test_a_body_never_hides_a_point_on_itself():
+    # radar point 0.5 m inside a moving car (range noise); the car's rear lidar point at 18 m is 2.5 m nearer
+    # (more than the 2 m margin) and 0.8 m high: as an occluder it would hide up to 0.8 / (18 / 20.5) = 0.91 m of
+    # the box's 0..1.5 m; it is the car's own, so the whole box is in view
+    car = {"keyframe": 0, "centre": (20.0, 0.0, 0.75), "lwh": (4.0, 2.0, 1.5), "velocity": (10.0, 0.0, 0.0)}
+    point = [{"keyframe": 0, "xyz": (20.5, 0.0, 0.0), "v_comp": (10.0, 0.0)}]
+    assert _seen(point, [(0, 18.0, 0.0, 0.8)], [car], seen_fraction=0.99) == [True]
+    # a 0.8 m pole at 17 m, outside the car (its footprint + 0.5 m starts at 17.5 m): hides 0.8 / (17 / 20.5) =
+    # 0.96 m of the car's 1.5 m, 0.36 in view
+    assert _seen(point, [(0, 17.0, 0.0, 0.8), (0, 18.0, 0.0, 0.8)], [car], seen_fraction=0.5) == [False]
+
+
+def test_the_image_top_edge_bounds_the_seen_heights():
+    # a wall at 5 m, lidar up to 5.0 m (0..5 m): the image's top edge (v = 0, cy 450 px, f 1000 px) at depth 5 m is
+    # 5 x 0.45 = 2.25 m up: 2.25 / 5 = 0.45 of it in view
+    rows = [(0, 5.0, 0.0, z) for z in (0.5, 2.0, 5.0)]
+    point = [{"keyframe": 0, "xyz": (5.0, 0.0, 0.0)}]
+    assert _seen(point, rows, seen_fraction=0.44) == [True]
+    assert _seen(point, rows, seen_fraction=0.46) == [False]
 
 
 def test_no_lidar_keeps_nothing():
@@ -78,3 +147,28 @@ def test_lidar_unprojection_and_camera_height_are_exact():
     raised = lidar.__class__(lidar.uv_px, lidar.depth_m, lidar.height_ego_m + 1.5, lidar.keyframe, lidar.has_lidar)
     up = batch(3).camera_from_global[:, :3, 2]
     assert camera_height_m(raised, xyz, up, 3) == pytest.approx([1.5, 1.5, 0.0])
+
+
+def test_a_point_that_its_body_carries_out_of_the_image_is_dropped():
+    # two cars driving left (+y) at 10 m/s; in 0.04 s they move 0.4 m. A at (10, 3.2): u = 800 - 1000 x 3.2 / 10 =
+    # 480 px, moved 440..520 px: in the image. B at (5, 3.9): u = 20 px, moved to y = 4.3: u = -60 px, outside
+    left = (0.0, 10.0, 0.0)
+    cars = [{"keyframe": 0, "centre": (10.0, 4.0, 0.75), "lwh": (4.0, 2.0, 1.5), "velocity": left},
+            {"keyframe": 0, "centre": (5.0, 4.0, 0.75), "lwh": (4.0, 2.0, 1.5), "velocity": left}]
+    points = [{"keyframe": 0, "xyz": (10.0, 3.2, 0.0), "v_comp": (0.0, 10.0)},
+              {"keyframe": 0, "xyz": (5.0, 3.9, 0.0), "v_comp": (0.0, 10.0)}]
+    far_lidar = [(0, 60.0, -20.0, 1.0)]  # some lidar in the sample, nowhere near
+    assert _seen(points, far_lidar, cars, max_time_offset_s=0.04) == [True, False]
+    assert _seen(points, far_lidar, cars, max_time_offset_s=0.0) == [True, True]
+
+
+def test_beyond_the_lidar_reach_the_option_keeps_what_nothing_denies():
+    # lidar on the camera's axis out to 30 m (a low kerb line, 0.4 m); A at 60 m on that bearing: beyond the reach
+    # (30 m + 2 m margin), no surface to confirm. B at 20 m, 2 m left (5.7 deg, another bearing bin) with no lidar
+    # in its own bins: also beyond. C at 25 m on the axis, 5 m from the lidar points at 20 and 30 m: free space the
+    # lidar sees past (reach 30 m), dropped either way
+    rows = [(0, x, 0.0, 0.4) for x in (10.0, 20.0, 30.0)]
+    points = [{"keyframe": 0, "xyz": (60.0, 0.0, 0.0)}, {"keyframe": 0, "xyz": (20.0, 2.0, 0.0)},
+              {"keyframe": 0, "xyz": (25.0, 0.0, 0.0)}]
+    assert _seen(points, rows, seen_fraction=0.0) == [False, False, False]
+    assert _seen(points, rows, seen_fraction=0.0, keep_beyond_lidar=True) == [True, True, False]

@@ -1,0 +1,224 @@
+"""What part of a radar point's surface the camera sees, for the `lidar_surface` filter.
+
+A 2-D radar reports no height: its scatterer is somewhere on the surface standing at its ground-plane position (the
+heights LIDAR_TOP sees there, or the annotated box it lies on). Occluders are taken as standing on the ground up to
+their top (cars, walls, kerbs, poles: what a driving scene holds), so an occluder of height h at ground-plane
+distance d from the camera (height h_cam) hides every height below h_cam + L (h - h_cam) / d of a surface at
+distance L on the same ray: the camera's horizon over its occluders. The lowest height the camera sees at the point
+is the maximum of that over
+- the non-ground lidar points in the ray's bearing bin and the two beside it (`lowest_seen_height_lidar`), nearer
+  than the point by more than a margin and than the place where the ray enters the point's own box (a body never
+  hides a point on itself: range noise puts radar points anywhere in their footprint);
+- the annotated boxes the ground-plane ray crosses (2-D slab test), except the point's own; a box hides heights up
+  to the bound at its entry or exit, whichever is higher (`lowest_seen_height_boxes`).
+The seen share of the surface is the part of its height band between that lowest seen height and the highest
+(`seen_share`). Vectorised over every point of a batch; keyframes lie side by side in the ground plane
+(`KEYFRAME_SHIFT_M`).
+"""
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from star_vlm.filters.doppler import on_box_pairs
+from star_vlm.filters.inputs import FilterInputs
+
+KEYFRAME_SHIFT_M = 1.0e5  # keyframes side by side in the ground plane, farther apart than any search reach
+
+
+def ball_pairs(tree: cKDTree, query: np.ndarray, radius: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
+    """(query row, tree row) of every pair within `radius` (per query row or one value)."""
+    hits = tree.query_ball_point(query, r=radius)
+    lengths = np.fromiter(map(len, hits), dtype=np.int64, count=len(query))
+    flat = np.fromiter((i for h in hits for i in h), dtype=np.int64, count=int(lengths.sum()))
+    return np.repeat(np.arange(len(query)), lengths), flat
+
+
+def ground_plane_xy(xyz_camera_m: np.ndarray, keyframe: np.ndarray, camera_from_global: np.ndarray) -> np.ndarray:
+    """(N, 2) coordinates in the ground plane (orthogonal to global up, seen in each keyframe camera: forward,
+    side), keyframes shifted side by side."""
+    up = camera_from_global[:, :3, 2]  # global z in each camera frame
+    forward = np.array([0.0, 0.0, 1.0]) - up[:, 2:3] * up
+    forward /= np.linalg.norm(forward, axis=1, keepdims=True)
+    side = np.cross(up, forward)
+    p = xyz_camera_m
+    return np.column_stack([np.sum(p * forward[keyframe], axis=1) + keyframe * KEYFRAME_SHIFT_M,
+                            np.sum(p * side[keyframe], axis=1)])
+
+
+def own_box(inputs: FilterInputs, margin_m: float) -> np.ndarray:
+    """(N,) the annotated box whose footprint (grown by margin_m) holds each radar point (the first of its
+    keyframe's boxes where two overlap); -1 for none."""
+    point, box = on_box_pairs(inputs, margin_m)
+    out = np.full(len(inputs), -1, dtype=np.int64)
+    first = np.unique(point, return_index=True)[1]  # pairs come by point, boxes in batch order
+    out[point[first]] = box[first]
+    return out
+
+
+def ray_box_fractions(inputs: FilterInputs, point: np.ndarray, box: np.ndarray,
+                      grow_m: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """(t_in, t_out) per (point, box) pair: where the ground-plane ray from the camera to the radar point enters
+    and leaves the box footprint (grown by grow_m), as fractions of the way (2-D slab test, upright boxes);
+    t_in > t_out: missed."""
+    batch = inputs.batch
+    rot = batch.ann_rotation_global[box][:, :2, :2]  # upright boxes: yaw only
+    camera_xy = batch.camera_position_global_m[inputs.keyframe[point], :2]
+    origin = np.einsum("qji,qj->qi", rot, camera_xy - batch.ann_center_global_m[box, :2])
+    direction = np.einsum("qji,qj->qi", rot, inputs.global_xyz_m[point, :2] - camera_xy)
+    half = batch.ann_size_wlh_m[box][:, [1, 0]] / 2 + grow_m
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t1, t2 = (-half - origin) / direction, (half - origin) / direction
+    parallel, inside = direction == 0, np.abs(origin) <= half
+    t_in = np.where(parallel, np.where(inside, -np.inf, np.inf), np.minimum(t1, t2)).max(axis=1)
+    t_out = np.where(parallel, np.where(inside, np.inf, -np.inf), np.maximum(t1, t2)).min(axis=1)
+    return t_in, t_out
+
+
+def lowest_seen_height_lidar(keyframe: np.ndarray, point_xy: np.ndarray, nearer_than_m: np.ndarray,
+                             lidar_keyframe: np.ndarray, lidar_xy: np.ndarray, lidar_height_m: np.ndarray,
+                             camera_height: np.ndarray, bearing_bin_deg: float, reach_m: float,
+                             ring_spacing_deg: float) -> np.ndarray:
+    """(P,) lowest height at each radar point (keyframe, ground-plane position point_xy) that the lidar occluders
+    on its camera ray, nearer than nearer_than_m (ground plane, from the camera), leave in view; -inf where none is
+    on the ray.
+
+    A lidar point at ground-plane distance d and height h stands for an occluder whose top may be up to one ring
+    higher (the next ring up passed over it): h + d tan(ring_spacing_deg). That top hides, at the point's distance
+    L, every height below h_cam + L (top - h_cam) / d: the camera's horizon over the occluders. The occluders of
+    a ray are the lidar points in its bearing bin (`bearing_bin_deg`) and the two beside it, within reach_m of the
+    camera: per bin a running maximum of (top - h_cam) / d over distance, looked up by binary search, no loop over
+    points."""
+    out = np.full(len(keyframe), -np.inf)
+    if not len(keyframe) or not len(lidar_xy):
+        return out
+    step = np.radians(bearing_bin_deg)
+    bins = int(np.ceil(2 * np.pi / step)) + 3  # bins per keyframe, with room for the neighbours of the last
+
+    def polar(xy, k):
+        local = np.column_stack([xy[:, 0] - k * KEYFRAME_SHIFT_M, xy[:, 1]])
+        return np.linalg.norm(local, axis=1), np.floor((np.arctan2(local[:, 1], local[:, 0]) + np.pi) / step)
+
+    length, point_bin = polar(point_xy, keyframe)
+    point_group = keyframe * bins + point_bin.astype(np.int64) + 1
+    asked = np.unique(np.concatenate([point_group - 1, point_group, point_group + 1]))
+    distance, bearing = polar(lidar_xy, lidar_keyframe)
+    group = lidar_keyframe * bins + bearing.astype(np.int64) + 1
+    near = (distance > 0) & (distance <= reach_m) & np.isin(group, asked)  # only the bins some ray looks through
+    group, distance = group[near], distance[near]
+    if not len(group):
+        return out
+    top = lidar_height_m[near] + distance * np.tan(np.radians(ring_spacing_deg))
+    slope = (top - camera_height[lidar_keyframe[near]]) / distance
+    order = np.lexsort((distance, group))
+    group, distance, slope = group[order], distance[order], slope[order]
+    running = _segment_cummax(slope, np.searchsorted(group, group, side="left"))  # per bin, nearest first
+    h_cam = camera_height[keyframe]
+    key_all = group.astype(np.float64) * 1.0e6 + distance  # distances < 1e6 m: one sorted key for group + distance
+    for offset in (-1, 0, 1):
+        g = point_group + offset
+        pos = np.searchsorted(key_all, g * 1.0e6 + np.minimum(nearer_than_m, 9.0e5), side="right") - 1
+        valid = (pos >= 0) & (group[np.maximum(pos, 0)] == g)
+        value = np.where(valid, running[np.maximum(pos, 0)], -np.inf)
+        out = np.maximum(out, np.where(valid, h_cam + length * value, -np.inf))
+    return out
+
+
+def beyond_lidar_reach(keyframe: np.ndarray, point_xy: np.ndarray, lidar_keyframe: np.ndarray,
+                       lidar_xy: np.ndarray, bearing_bin_deg: float, margin_m: float) -> np.ndarray:
+    """(P,) bool: the radar point lies farther from the camera (ground plane) than every lidar point of its
+    keyframe in its bearing bin and the two beside it, by more than margin_m: the lidar cannot confirm or deny a
+    surface there."""
+    step = np.radians(bearing_bin_deg)
+    bins = int(np.ceil(2 * np.pi / step)) + 3
+
+    def polar(xy, k):
+        x, y = xy[:, 0] - k * KEYFRAME_SHIFT_M, xy[:, 1]
+        return np.hypot(x, y), k * bins + np.floor((np.arctan2(y, x) + np.pi) / step).astype(np.int64) + 1
+
+    reach = np.zeros(max(int(keyframe.max(initial=0)), int(lidar_keyframe.max(initial=0))) * bins + 2 * bins)
+    distance, group = polar(lidar_xy, lidar_keyframe)
+    np.maximum.at(reach, group, distance)
+    length, group = polar(point_xy, keyframe)
+    return length > np.maximum.reduce([reach[group - 1], reach[group], reach[group + 1]]) + margin_m
+
+
+def _segment_cummax(values: np.ndarray, start: np.ndarray) -> np.ndarray:
+    """Running maximum of `values` restarted at each segment start (start[i]: first index of i's segment)."""
+    out = values.copy()
+    span = 1
+    count = np.arange(len(values)) - start
+    while span <= count.max(initial=0):  # doubling: after step k, out[i] = max over the 2^k values up to i
+        reach = count >= span
+        out[reach] = np.maximum(out[reach], out[np.flatnonzero(reach) - span])
+        span *= 2
+    return out
+
+
+def lowest_seen_height_boxes(inputs: FilterInputs, rows: np.ndarray, own: np.ndarray, camera_height: np.ndarray,
+                             ground_z_global_m: np.ndarray, margin_m: float) -> np.ndarray:
+    """(len(rows),) lowest height at each radar point (rows) that the annotated boxes its ground-plane camera ray
+    crosses (not its own box `own`, up to margin_m before it) leave in view; -inf where none is crossed."""
+    batch, out = inputs.batch, np.full(len(rows), -np.inf)
+    point, box = inputs.box_pairs
+    select = np.full(len(inputs), -1, dtype=np.int64)
+    select[rows] = np.arange(len(rows))
+    pair = (select[point] >= 0) & (box != own[point])
+    point, box = point[pair], box[pair]
+    t_in, t_out = ray_box_fractions(inputs, point, box)
+    length = np.linalg.norm(inputs.global_xyz_m[point, :2] - batch.camera_position_global_m[inputs.keyframe[point], :2],
+                            axis=1)
+    t_in = np.maximum(t_in, 1e-3)  # a box around the camera hides from just in front of it
+    t_out = np.minimum(t_out, 1.0 - margin_m / np.maximum(length, 1e-9))
+    crosses = t_in <= t_out
+    k = inputs.keyframe[point]
+    h_cam = camera_height[k]
+    top = batch.ann_center_global_m[box, 2] + batch.ann_size_wlh_m[box, 2] / 2 - ground_z_global_m[k]
+    bound = np.maximum(h_cam + (top - h_cam) / t_in, h_cam + (top - h_cam) / np.maximum(t_out, 1e-3))
+    np.maximum.at(out, select[point[crosses]], bound[crosses])
+    return out
+
+
+def own_box_entry_m(inputs: FilterInputs, rows: np.ndarray, own: np.ndarray, grow_m: float) -> np.ndarray:
+    """(len(rows),) ground-plane distance from the camera at which the ray to each radar point enters the box the
+    point lies on, its footprint grown by grow_m (inf for a point on no box, or whose ray misses it)."""
+    out = np.full(len(rows), np.inf)
+    on = np.flatnonzero(own[rows] >= 0)
+    point = rows[on]
+    t_in, t_out = ray_box_fractions(inputs, point, own[point], grow_m)
+    length = np.linalg.norm(inputs.global_xyz_m[point, :2]
+                            - inputs.batch.camera_position_global_m[inputs.keyframe[point], :2], axis=1)
+    meets = (t_in <= t_out) & (t_in > 0)
+    out[on[meets]] = t_in[meets] * length[meets]
+    return out
+
+
+def seen_share(low_m: np.ndarray, high_m: np.ndarray, lowest_seen_m: np.ndarray,
+               highest_seen_m: np.ndarray) -> np.ndarray:
+    """Share of each surface band low_m .. high_m inside the seen heights lowest_seen_m .. highest_seen_m; a band of
+    one height: 1 where that height is seen, else 0."""
+    span = high_m - low_m
+    seen = np.minimum(high_m, highest_seen_m) - np.maximum(low_m, lowest_seen_m)
+    flat = (low_m >= lowest_seen_m) & (low_m <= highest_seen_m)
+    return np.where(span > 1e-6, np.clip(seen / np.where(span > 1e-6, span, 1.0), 0.0, 1.0), flat.astype(float))
+
+
+def stays_in_image(inputs: FilterInputs, own: np.ndarray, offset_s: float) -> np.ndarray:
+    """(N,) bool: a point on a box of known velocity, moved with it by +- offset_s (the radar sweep may be taken
+    up to that long before or after the camera; ego motion is already in the poses, the body's is not), still
+    projects inside the image in both cases; points on no box, or on a box of unknown velocity: True."""
+    batch, out = inputs.batch, np.ones(len(inputs), dtype=bool)
+    rows = np.flatnonzero(own >= 0)
+    velocity = batch.ann_velocity_global_mps[own[rows]]
+    rows, velocity = rows[np.isfinite(velocity).all(axis=1)], velocity[np.isfinite(velocity).all(axis=1)]
+    b = inputs.keyframe[rows]
+    m, k, size = batch.camera_from_global[b], batch.intrinsic[b], batch.image_size_px[b]
+    for sign in (-1.0, 1.0):
+        moved = inputs.global_xyz_m[rows] + sign * offset_s * velocity
+        cam = np.einsum("nij,nj->ni", m[:, :3, :3], moved) + m[:, :3, 3]
+        uvw = np.einsum("nij,nj->ni", k, cam)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            u, v = uvw[:, 0] / uvw[:, 2], uvw[:, 1] / uvw[:, 2]
+        out[rows] &= (cam[:, 2] > 0) & (u >= 0) & (u < size[:, 0]) & (v >= 0) & (v < size[:, 1])
+    return out
+
