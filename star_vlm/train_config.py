@@ -44,6 +44,7 @@ class DataSettings(StrictModel):
     # Input options (star_vlm.models.visual); leave them off for real checkpoints, which expect the records' images.
     cache_images: bool = False  # processor patches of shared frames (and marker crops) computed once, kept in memory
     marker_crop_px: int = pydantic.Field(0, ge=0)  # > 0: a crop of this side around the queried pixel, per frame
+    crop_marker: bool = True  # with marker_crop_px: the arrow drawn on the keyframe crop (False: crops unmarked)
     stack_frames: bool = False  # the 2 frames as the temporal slices of one patch (as Qwen-VL encodes video)
 
     @pydantic.model_validator(mode="after")

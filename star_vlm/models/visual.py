@@ -11,7 +11,10 @@ Three training-config options (`data.*`), all off for real checkpoints (their pr
   as the bench draws it) and the object under it are seen at a resolution the whole frame cannot afford. The whole
   keyframe is then the unmarked keyframe (`clean_image`), shared by all queries of the keyframe; the marker is in
   the crop and the pixel coordinates are in the question. The arrow is drawn as `star_vlm.qa.frames` draws it
-  (`record.marker`), or cut from the marked keyframe file of records that carry no marker.
+  (`record.marker`), or cut from the marked keyframe file of records that carry no marker. With `crop_marker`
+  off both crops are unmarked (cut from `clean_image`): the queried pixel is the crop's centre (shifted only where
+  the crop meets the image edge), and the arrow, which covers much of a small crop and is drawn on the keyframe
+  only, no longer hides the object or fills the frame difference of a stacked patch.
 - `stack_frames`: K = 2 frames (or crops) go in as the two temporal slices of one Qwen-VL patch (as Qwen-VL encodes
   two video frames), so the patch embedding sees the frame difference directly; half the visual tokens.
 
@@ -29,7 +32,6 @@ from PIL import Image
 
 from star_vlm.errors import StarVLMError
 from star_vlm.evaluate.records import IMAGE_PLACEHOLDER, QARecord
-from star_vlm.qa.frames import open_image
 from star_vlm.qa.frames import frame_rgb, open_image
 from star_vlm.qa.marker import draw_arrow
 
@@ -43,13 +45,15 @@ class VisualOptions:
     marker_crop_px: int = 0
     stack_frames: bool = False
     cache_images: bool = False
+    crop_marker: bool = True  # the arrow drawn on the keyframe crop (False: unmarked crops centred on the pixel)
 
     @classmethod
     def of(cls, data) -> "VisualOptions":
         """From a DataSettings or its JSON dump (star_vlm_meta.json); missing keys take the defaults."""
         get = data.get if isinstance(data, dict) else lambda k, d=None: getattr(data, k, d)
         return cls(int(get("max_frames", 2)), int(get("max_pixels", 128 * 128)), int(get("marker_crop_px", 0) or 0),
-                   bool(get("stack_frames", False)), bool(get("cache_images", False)))
+                   bool(get("stack_frames", False)), bool(get("cache_images", False)),
+                   bool(get("crop_marker", True)))
 
     @property
     def plain(self) -> bool:
@@ -153,15 +157,17 @@ class VisualEncoder:
         """Files the crops are cut from: the earlier frames, then the unmarked keyframe where the record says how
         its arrow is drawn (`marker`), else its marked keyframe file as it is."""
         earlier = record.images[-self.options.max_frames:-1]
-        return (*earlier, record.clean_image if record.marker is not None else record.images[-1])
+        unmarked = record.marker is not None or not self.options.crop_marker
+        return (*earlier, record.clean_image if unmarked else record.images[-1])
 
     def _cut(self, record: QARecord, decoded: dict[str, np.ndarray]) -> list[np.ndarray]:
-        """K crops around the queried pixel: the earlier frames as they are, the keyframe with its arrow."""
+        """K crops around the queried pixel: the earlier frames as they are, the keyframe with its arrow (unmarked
+        with `crop_marker` off)."""
         side = self.options.marker_crop_px
         sources = self._crop_sources(record)
         crops = [_crop(decoded[p], record.pixel, side) for p in sources[:-1]]
         key = decoded[sources[-1]]
-        if record.marker is None:  # a marked file: the arrow is already in it
+        if record.marker is None or not self.options.crop_marker:  # a marked file (arrow in it), or no arrow wanted
             crops.append(_crop(key, record.pixel, side))
             return crops
         h, w = key.shape[:2]

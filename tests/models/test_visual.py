@@ -68,6 +68,28 @@ def test_marker_crop_is_the_window_at_working_resolution(tiny):
     assert [g for _, g in items] == [(1, 2, 4), (1, 2, 4), (1, 2, 2), (1, 2, 2)]  # 2 frames (resized to 4096 px), 2 crops
 
 
+def test_unmarked_crops_are_the_clean_windows(tiny, tmp_path):
+    from dataclasses import replace
+
+    records, (_, processor) = tiny
+    record = next(r for r in records if r.pixel is not None)
+    x, y = record.pixel
+    marked = np.asarray(Image.open(record.clean_image).convert("RGB")).copy()
+    marked[max(0, y - 3):y + 4, max(0, x - 3):x + 4] = (255, 0, 0)  # a marked keyframe file: red square at the pixel
+    Image.fromarray(marked).save(tmp_path / "marked.png")
+    record = replace(record, images=(*record.images[:-1], str(tmp_path / "marked.png")), marker=None)
+    x0, y0 = min(max(x - 16, 0), 96 - 32), min(max(y - 16, 0), 64 - 32)
+    window = (slice(y0, y0 + 32), slice(x0, x0 + 32))
+    for crop_marker, keyframe in ((True, marked), (False, np.asarray(Image.open(record.clean_image).convert("RGB")))):
+        encoder = VisualEncoder(processor, VisualOptions(2, PIXELS, marker_crop_px=32, cache_images=True,
+                                                         crop_marker=crop_marker))
+        encoder.prepare([record])
+        earlier, key = encoder._crops[record.id]
+        assert np.array_equal(earlier, np.asarray(Image.open(record.images[0]).convert("RGB"))[window])
+        assert np.array_equal(key, keyframe[window])  # read from the files directly
+    assert tuple(key[y - y0, x - x0]) != (255, 0, 0)  # unmarked: the red mark is not in the crop
+
+
 def test_stacked_frames_hold_both_frames_in_the_temporal_slices(tiny):
     records, (_, processor) = tiny
     plain = VisualEncoder(processor, VisualOptions(2, PIXELS))
@@ -92,7 +114,7 @@ def test_options_leave_the_qa_file_untouched_and_training_is_seeded(qa, tmp_path
         output_dir=str(tmp_path / "run"), model=dict(tiny=SMALL.model_dump()),
         data=dict(qa_files=[str(qa)], sources=["radar", "anno", "ego"],
                   mixture=dict(motion=1, radial_velocity=1, ego_velocity=1), min_pixels=1024, max_pixels=PIXELS,
-                  cache_images=True, marker_crop_px=32, stack_frames=True),
+                  cache_images=True, marker_crop_px=32, crop_marker=False, stack_frames=True),
         optim=dict(max_steps=2, batch_size=3, warmup_steps=1), save_every_steps=10))
     first = train(cfg)
     assert hashlib.sha256(qa.read_bytes()).hexdigest() == before
