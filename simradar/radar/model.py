@@ -128,7 +128,8 @@ def _surface_points(
 
 def _ghosts(pts: _Points, snapshot: WorldSnapshot, radar: RadarConfig, s_pos: np.ndarray, snr_of, rng):
     """Detected multipath images of a share of the vehicle detections `pts`, mirrored across the nearest mirror line:
-    a guardrail or a building facade (`wall_lines_global_m`, where the road geometry has them)."""
+    a guardrail or a building facade (`wall_lines_global_m`, where the road geometry has them); with their SNR,
+    side-lobe flag and zone (`snr_of`)."""
     src = np.flatnonzero((pts.kind == KIND_VEHICLE) & (rng.random(len(pts.kind)) < radar.ghost_probability))
     mirrors = tuple(snapshot.road.guardrail_lines_global_m) + tuple(getattr(snapshot.road, "wall_lines_global_m", ()))
     g_pos, (g_vel, g_body_vel), ok = artefacts.mirror_across_guardrails(
@@ -137,14 +138,14 @@ def _ghosts(pts: _Points, snapshot: WorldSnapshot, radar: RadarConfig, s_pos: np
     src, g_pos, g_vel, g_body_vel = src[ok], g_pos[ok], g_vel[ok], g_body_vel[ok]
     ghosts = _Points(g_pos, g_vel, g_body_vel, -pts.body_yaw_rate_radps[src], pts.rcs_dbsm[src] - radar.ghost_loss_db,
                      np.full(len(src), KIND_GHOST, np.uint8), pts.body[src])
-    g_snr = snr_of(ghosts)
+    g_snr, g_side, g_zone = snr_of(ghosts)
     seen = detection.detect(g_snr, radar, rng)
-    return ghosts.take(seen), g_snr[seen]
+    return ghosts.take(seen), g_snr[seen], g_side[seen], g_zone[seen]
 
 
 def _clutter(radar: RadarConfig, radar_to_global, s_pos: np.ndarray, scan: str, rng):
-    """False alarms of one scan: their point velocity is chosen so that its radial part is the apparent compensated
-    one."""
+    """False alarms of one scan, with their SNR, side-lobe flag and zone: their point velocity is chosen so that its
+    radial part is the apparent compensated one."""
     cl = artefacts.clutter(radar, rng, scan)
     pos = radar_to_global.apply(cl.position_radar_m)
     vel = doppler.line_of_sight(pos, s_pos) * cl.radial_velocity_comp_mps[:, None]
@@ -152,18 +153,18 @@ def _clutter(radar: RadarConfig, radar_to_global, s_pos: np.ndarray, scan: str, 
     points = _Points(pos, vel, np.zeros((k, 3)), np.zeros(k), cl.rcs_dbsm, np.full(k, KIND_CLUTTER, np.uint8),
                      np.full(k, -1))
     r, az = detection.range_azimuth(cl.position_radar_m)
-    return points, detection.snr_db(cl.rcs_dbsm, r, detection.beam_gain_db(r, az, radar, scan=scan), radar)
+    _, side, zone = detection.beam(r, az, radar, detection.elevation_rad(cl.position_radar_m), scan)
+    return points, detection.snr_db(cl.rcs_dbsm, r, detection.beam_gain_db(r, az, radar, scan=scan), radar), side, zone
 
 
-def _one_cluster_per_cell(points: _Points, snr: np.ndarray, radar: RadarConfig, global_to_radar, s_pos, s_vel,
-                          scan: str) -> np.ndarray:
-    """(N,) bool: the detections of one scan that are peaks of their own (`detection.resolved_peaks`, the scan's
-    resolution cells); all of them when `radar.resolve_peaks` is off."""
+def _one_cluster_per_cell(points: _Points, snr: np.ndarray, zone: np.ndarray, radar: RadarConfig, global_to_radar,
+                          s_pos, s_vel) -> np.ndarray:
+    """(N,) bool: the detections of one scan (`zone`: the zone that saw each) that are peaks of their own
+    (`detection.resolved_peaks`, the zones' resolution cells); all of them when `radar.resolve_peaks` is off."""
     if not radar.resolve_peaks:
         return np.ones(len(snr), dtype=bool)
-    p_radar = global_to_radar.apply(points.position_global_m)
-    rr, aa = detection.range_azimuth(p_radar)
-    zone = np.clip(detection.beam(rr, aa, radar, detection.elevation_rad(p_radar), scan)[2], 0, None)
+    rr, aa = detection.range_azimuth(global_to_radar.apply(points.position_global_m))
+    zone = np.clip(zone, 0, None)
     v_rel = doppler.radial_velocity_mps(points.position_global_m, points.point_velocity_global_mps, s_pos, s_vel)
     cells = np.array([[z.range_resolution_m, np.radians(z.azimuth_resolution_deg)] for z in radar.fov_zones])
     return detection.resolved_peaks(rr, aa, v_rel, snr, cells[zone, 0], cells[zone, 1], radar.doppler_resolution_mps)
@@ -199,29 +200,34 @@ def simulate_sweep(snapshot: WorldSnapshot, radar: RadarConfig, rng: np.random.G
     # 5-8, scan by scan (each has its own detector and cluster list): radar equation (main or side lobe, elevation
     # beam, two-ray ground factor) and detection of the surface points; multipath ghosts of its vehicle detections;
     # false alarms; one cluster per resolved peak. Then the cap over the lists (near first).
-    def snr_of(points: _Points, scan: str) -> np.ndarray:
+    def snr_of(points: _Points, scan: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(N,) SNR in dB, (N,) side-lobe flag and (N,) zone of `points` in one scan (`detection.beam`)."""
         p = global_to_radar.apply(points.position_global_m)
         rr, aa = detection.range_azimuth(p)
         ground = detection.ground_multipath_db(rr, float(s_pos[2]), points.position_global_m[:, 2], radar)
-        gain = detection.beam(rr, aa, radar, detection.elevation_rad(p), scan)[0]
-        return detection.snr_db(points.rcs_dbsm, rr, gain + ground, radar)
+        gain, side, zone = detection.beam(rr, aa, radar, detection.elevation_rad(p), scan)
+        return detection.snr_db(points.rcs_dbsm, rr, gain + ground, radar), side, zone
 
-    lists, list_snr, list_index = [], [], []
+    lists, list_snr, list_side, list_zone, list_index = [], [], [], [], []
     for k, scan in enumerate(radar.scan_order):
-        snr = snr_of(pts, scan)
+        snr, side, zone = snr_of(pts, scan)
         seen = detection.detect(snr, radar, rng)
-        found, found_snr = pts.take(seen), snr[seen]
-        ghosts, g_snr = _ghosts(found, snapshot, radar, s_pos, lambda g: snr_of(g, scan), rng)
-        clutter, c_snr = _clutter(radar, radar_to_global, s_pos, scan, rng)
-        found = _Points.concatenate([found, ghosts, clutter])
-        found_snr = np.r_[found_snr, g_snr, c_snr]
-        peak = _one_cluster_per_cell(found, found_snr, radar, global_to_radar, s_pos, s_vel, scan)
+        detected = pts.take(seen)
+        ghosts, g_snr, g_side, g_zone = _ghosts(detected, snapshot, radar, s_pos, lambda g: snr_of(g, scan), rng)
+        clutter, c_snr, c_side, c_zone = _clutter(radar, radar_to_global, s_pos, scan, rng)
+        found = _Points.concatenate([detected, ghosts, clutter])
+        found_snr, found_zone = np.r_[snr[seen], g_snr, c_snr], np.r_[zone[seen], g_zone, c_zone]
+        peak = _one_cluster_per_cell(found, found_snr, found_zone, radar, global_to_radar, s_pos, s_vel)
         lists.append(found.take(peak))
         list_snr.append(found_snr[peak])
+        list_side.append(np.r_[side[seen], g_side, c_side][peak])
+        list_zone.append(found_zone[peak])
         list_index.append(np.full(int(peak.sum()), k))
-    allp, all_snr, list_index = _Points.concatenate(lists), np.concatenate(list_snr), np.concatenate(list_index)
+    allp = _Points.concatenate(lists)
+    all_snr, sidelobe, zone, list_index = (np.concatenate(x) for x in (list_snr, list_side, list_zone, list_index))
     keep = detection.capped_lists(list_index, all_snr, radar.max_detections)
-    allp, all_snr, list_index = allp.take(keep), all_snr[keep], list_index[keep]
+    allp = allp.take(keep)
+    all_snr, sidelobe, zone, list_index = (x[keep] for x in (all_snr, sidelobe, zone, list_index))
 
     # 9. truth, measurement, fields; the lists in scan order, each sorted by measured range.
     pos_radar = global_to_radar.apply(allp.position_global_m)
@@ -229,7 +235,8 @@ def simulate_sweep(snapshot: WorldSnapshot, radar: RadarConfig, rng: np.random.G
     v_comp = doppler.radial_velocity_mps(allp.position_global_m, allp.point_velocity_global_mps, s_pos, np.zeros(3))
     meas = artefacts.measure(pos_radar, v_rel, allp.rcs_dbsm, radar, rng)
     order = np.lexsort((np.hypot(meas.x_m, meas.y_m), list_index))
-    allp, all_snr, pos_radar, list_index = allp.take(order), all_snr[order], pos_radar[order], list_index[order]
+    allp = allp.take(order)
+    all_snr, pos_radar, list_index, sidelobe, zone = (x[order] for x in (all_snr, pos_radar, list_index, sidelobe, zone))
     v_rel, v_comp = v_rel[order], v_comp[order]
     meas = artefacts.Measurement(*(getattr(meas, f)[order] for f in artefacts.Measurement.__dataclass_fields__))
 
@@ -241,13 +248,6 @@ def simulate_sweep(snapshot: WorldSnapshot, radar: RadarConfig, rng: np.random.G
     stopped = is_vehicle_body & real_body & (body_speed <= MOVING_SPEED_MPS)
     stopped &= np.array([i not in snapshot.parked_ids for i in ids], dtype=bool)
     rot = global_to_radar.rotation
-    r_true, az_true = detection.range_azimuth(pos_radar)
-    zone, sidelobe = np.full(len(allp.kind), -1), np.zeros(len(allp.kind), dtype=bool)
-    for k, scan in enumerate(radar.scan_order):
-        rows = list_index == k
-        _, side_k, zone_k = detection.beam(r_true[rows], az_true[rows], radar, detection.elevation_rad(pos_radar[rows]),
-                                           scan)
-        zone[rows], sidelobe[rows] = zone_k, side_k
     pcd = fields.build_fields(meas, allp.kind, all_snr, sidelobe & (allp.kind != KIND_CLUTTER), zone, rot @ s_vel,
                               allp.point_velocity_global_mps @ rot.T, stopped, radar, rng)
     instance = np.where(is_vehicle_body & real_body, ids, "").astype(str)
