@@ -23,6 +23,7 @@ from simradar.config import load_sim_config
 from simradar.generate import scene_plan, scene_traffic
 from simradar.radar.fields import PCD_FIELDS
 from simradar.radar.model import simulate_sweep
+from star_vlm.compare import distances
 
 FIELDS = ("ambig_state", "x_rms", "y_rms", "vx_rms")
 
@@ -49,8 +50,9 @@ def radar_snapshots(config: str, scenes: int, seconds: float, every: int):
 
 
 def total_variation(a: np.ndarray, b: np.ndarray) -> float:
-    codes = np.union1d(a, b)
-    return 0.5 * float(sum(abs(np.mean(a == c) - np.mean(b == c)) for c in codes))
+    """Total variation between the code shares of two samples, as `star-vlm compare` measures it."""
+    codes = sorted(set(np.union1d(a, b).tolist()))
+    return distances.total_variation(distances.fractions(a, codes), distances.fractions(b, codes))
 
 
 def gap(params: dict[str, float], domains, real: dict[str, np.ndarray]) -> tuple[float, list[dict[str, float]]]:
