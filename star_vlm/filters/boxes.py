@@ -15,6 +15,17 @@ from star_vlm.filters.doppler import on_box_pairs
 from star_vlm.filters.inputs import FilterInputs
 
 
+def slab_interval(origin: np.ndarray, direction: np.ndarray, half: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(t_in, t_out) of rays origin + t direction through axis-aligned boxes |x| <= half (box frame, (Q, D) each,
+    D = 2 or 3): the slab test; t_in > t_out where the ray misses."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t1, t2 = (-half - origin) / direction, (half - origin) / direction
+    parallel, inside = direction == 0, np.abs(origin) <= half
+    t_in = np.where(parallel, np.where(inside, -np.inf, np.inf), np.minimum(t1, t2)).max(axis=1)
+    t_out = np.where(parallel, np.where(inside, np.inf, -np.inf), np.maximum(t1, t2)).min(axis=1)
+    return t_in, t_out
+
+
 def ray_entry_fraction(inputs: FilterInputs) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(point, box, t_enter) for every pair whose ray segment camera -> point meets the box in front of the camera;
     t_enter in (0, 1] is where the ray enters the box, as a fraction of the way to the point."""
@@ -32,13 +43,7 @@ def ray_entry_fraction(inputs: FilterInputs) -> tuple[np.ndarray, np.ndarray, np
     origin = np.einsum("qji,qj->qi", rot, -centre_all[box])  # camera origin in the box frame
     direction = np.einsum("qji,qj->qi", rot, target)  # camera -> point, box frame
     half = batch.ann_size_wlh_m[box][:, [1, 0, 2]] / 2  # x along length, y width, z up
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t1, t2 = (-half - origin) / direction, (half - origin) / direction
-    parallel = direction == 0
-    inside_slab = np.abs(origin) <= half
-    lo = np.where(parallel, np.where(inside_slab, -np.inf, np.inf), np.minimum(t1, t2))
-    hi = np.where(parallel, np.where(inside_slab, np.inf, -np.inf), np.maximum(t1, t2))
-    t_enter, t_exit = lo.max(axis=1), hi.min(axis=1)
+    t_enter, t_exit = slab_interval(origin, direction, half)
     meets = (t_enter <= t_exit) & (t_enter > 0.0) & (t_enter <= 1.0)
     return point[meets], box[meets], t_enter[meets]
 

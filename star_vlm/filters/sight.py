@@ -20,6 +20,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
+from star_vlm.filters.boxes import slab_interval
 from star_vlm.filters.doppler import on_box_pairs
 from star_vlm.filters.inputs import FilterInputs
 
@@ -66,13 +67,20 @@ def ray_box_fractions(inputs: FilterInputs, point: np.ndarray, box: np.ndarray,
     camera_xy = batch.camera_position_global_m[inputs.keyframe[point], :2]
     origin = np.einsum("qji,qj->qi", rot, camera_xy - batch.ann_center_global_m[box, :2])
     direction = np.einsum("qji,qj->qi", rot, inputs.global_xyz_m[point, :2] - camera_xy)
-    half = batch.ann_size_wlh_m[box][:, [1, 0]] / 2 + grow_m
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t1, t2 = (-half - origin) / direction, (half - origin) / direction
-    parallel, inside = direction == 0, np.abs(origin) <= half
-    t_in = np.where(parallel, np.where(inside, -np.inf, np.inf), np.minimum(t1, t2)).max(axis=1)
-    t_out = np.where(parallel, np.where(inside, np.inf, -np.inf), np.maximum(t1, t2)).min(axis=1)
-    return t_in, t_out
+    return slab_interval(origin, direction, batch.ann_size_wlh_m[box][:, [1, 0]] / 2 + grow_m)
+
+
+def _bins_per_keyframe(bearing_bin_deg: float) -> int:
+    """Bearing bins per keyframe, with room for the neighbours of the first and the last."""
+    return int(np.ceil(2 * np.pi / np.radians(bearing_bin_deg))) + 3
+
+
+def _bearing_bins(xy: np.ndarray, keyframe: np.ndarray, bearing_bin_deg: float) -> tuple[np.ndarray, np.ndarray]:
+    """(N,) ground-plane distance from the keyframe's camera and (N,) bearing bin, numbered across keyframes
+    (keyframe x bins per keyframe + bin + 1), of ground-plane points side by side (`ground_plane_xy`)."""
+    x, y = xy[:, 0] - keyframe * KEYFRAME_SHIFT_M, xy[:, 1]
+    bearing = np.floor((np.arctan2(y, x) + np.pi) / np.radians(bearing_bin_deg)).astype(np.int64)
+    return np.hypot(x, y), keyframe * _bins_per_keyframe(bearing_bin_deg) + bearing + 1
 
 
 def lowest_seen_height_lidar(keyframe: np.ndarray, point_xy: np.ndarray, nearer_than_m: np.ndarray,
@@ -92,18 +100,9 @@ def lowest_seen_height_lidar(keyframe: np.ndarray, point_xy: np.ndarray, nearer_
     out = np.full(len(keyframe), -np.inf)
     if not len(keyframe) or not len(lidar_xy):
         return out
-    step = np.radians(bearing_bin_deg)
-    bins = int(np.ceil(2 * np.pi / step)) + 3  # bins per keyframe, with room for the neighbours of the last
-
-    def polar(xy, k):
-        local = np.column_stack([xy[:, 0] - k * KEYFRAME_SHIFT_M, xy[:, 1]])
-        return np.linalg.norm(local, axis=1), np.floor((np.arctan2(local[:, 1], local[:, 0]) + np.pi) / step)
-
-    length, point_bin = polar(point_xy, keyframe)
-    point_group = keyframe * bins + point_bin.astype(np.int64) + 1
+    length, point_group = _bearing_bins(point_xy, keyframe, bearing_bin_deg)
     asked = np.unique(np.concatenate([point_group - 1, point_group, point_group + 1]))
-    distance, bearing = polar(lidar_xy, lidar_keyframe)
-    group = lidar_keyframe * bins + bearing.astype(np.int64) + 1
+    distance, group = _bearing_bins(lidar_xy, lidar_keyframe, bearing_bin_deg)
     near = (distance > 0) & (distance <= reach_m) & np.isin(group, asked)  # only the bins some ray looks through
     group, distance = group[near], distance[near]
     if not len(group):
@@ -129,17 +128,11 @@ def beyond_lidar_reach(keyframe: np.ndarray, point_xy: np.ndarray, lidar_keyfram
     """(P,) bool: the radar point lies farther from the camera (ground plane) than every lidar point of its
     keyframe in its bearing bin and the two beside it, by more than margin_m: the lidar cannot confirm or deny a
     surface there."""
-    step = np.radians(bearing_bin_deg)
-    bins = int(np.ceil(2 * np.pi / step)) + 3
-
-    def polar(xy, k):
-        x, y = xy[:, 0] - k * KEYFRAME_SHIFT_M, xy[:, 1]
-        return np.hypot(x, y), k * bins + np.floor((np.arctan2(y, x) + np.pi) / step).astype(np.int64) + 1
-
+    bins = _bins_per_keyframe(bearing_bin_deg)
     reach = np.zeros(max(int(keyframe.max(initial=0)), int(lidar_keyframe.max(initial=0))) * bins + 2 * bins)
-    distance, group = polar(lidar_xy, lidar_keyframe)
+    distance, group = _bearing_bins(lidar_xy, lidar_keyframe, bearing_bin_deg)
     np.maximum.at(reach, group, distance)
-    length, group = polar(point_xy, keyframe)
+    length, group = _bearing_bins(point_xy, keyframe, bearing_bin_deg)
     return length > np.maximum.reduce([reach[group - 1], reach[group], reach[group + 1]]) + margin_m
 
 
