@@ -25,6 +25,7 @@ from star_vlm.models.inputs import prompt_batch, train_batch
 from star_vlm.models.loading import set_determinism
 from star_vlm.models.tiny import build_tiny
 from star_vlm.models.visual import VisualEncoder, VisualOptions
+from star_vlm.train import make_optimizer
 from star_vlm.train_config import load_train_config
 
 
@@ -37,7 +38,7 @@ def measure(records, cfg, options: VisualOptions, steps: int, eval_batches: int)
     t0 = time.perf_counter()
     encoder.prepare(records)
     t_prepare = time.perf_counter() - t0
-    optimizer = torch.optim.AdamW(model.parameters(), lr=o.lr)
+    optimizer = make_optimizer(model.parameters(), cfg)
     bs = o.batch_size
     t_data = t_model = 0.0
     model.train()

@@ -112,6 +112,13 @@ def lr_factor(step: int, cfg: TrainConfig) -> float:
     return o.min_lr_ratio + (1 - o.min_lr_ratio) * decay
 
 
+def make_optimizer(params, cfg: TrainConfig) -> torch.optim.AdamW:
+    """AdamW per `cfg.optim`, fused (one kernel over all parameters, CPU and CUDA: the per-tensor loop took 7 % of
+    a tiny-model step on CPU)."""
+    o = cfg.optim
+    return torch.optim.AdamW(params, lr=o.lr, betas=o.betas, weight_decay=o.weight_decay, fused=True)
+
+
 def _build(cfg: TrainConfig, pools: dict[str, list[QARecord]], out: Path, device: torch.device):
     """(model, processor): the checkpoint at model.path, or the tiny model (its processor reused on resume)."""
     if cfg.model.path is not None:
@@ -148,8 +155,7 @@ def train(cfg: TrainConfig) -> Path:
     torch.manual_seed(cfg.seed)
     model, processor = _build(cfg, pools, out, acc.device)
     params = [p for p in model.parameters() if p.requires_grad]
-    optimizer = torch.optim.AdamW(params, lr=cfg.optim.lr, betas=cfg.optim.betas,
-                                  weight_decay=cfg.optim.weight_decay)
+    optimizer = make_optimizer(params, cfg)
     scheduler = torch.optim.lr_scheduler.LambdaLR(optimizer, lambda s: lr_factor(s, cfg))
     model, optimizer = acc.prepare(model, optimizer)
     acc.register_for_checkpointing(scheduler)
