@@ -2,8 +2,9 @@
 
 Runs the audit (`star_vlm.audit.run.run_audit`: pipeline, truth, filters, metrics, plots) on each DATAROOT with
 `--filters paper` and with every registered filter, alternating, and prints the median wall time of each, their
-ratio (issue 9's goal: all filters add <= 20 %, ratio <= 1.2) and the median per-filter keep-mask time of the
-all-filters runs (LIDAR_TOP loading counted in the first lidar filter).
+ratio (issue 9's goal: all filters add <= 20 %, ratio <= 1.2), the median per-filter keep-mask time of the
+all-filters runs (LIDAR_TOP loading counted in the first lidar filter) and what of the added time the keep masks
+do not explain (the metrics and plots of more filters).
 
     .venv/bin/python benchmarks/bench_audit.py DATAROOT [DATAROOT ...] [--repeats 3] [--set filter.name=lidar_surface]
 """
@@ -47,7 +48,11 @@ def main() -> None:
         p, f = statistics.median(paper), statistics.median(full)
         keyframes = int(metrics["dataset.keyframes_audited_count"])
         print(f"{root} ({keyframes} keyframes): --filters paper {p:.2f} s, all filters {f:.2f} s, ratio {f / p:.3f}")
-        print("  per filter (s): " + ", ".join(f"{n} {statistics.median(v):.3f}" for n, v in per_filter.items()))
+        medians = {n: statistics.median(v) for n, v in per_filter.items()}
+        print("  per filter (s): " + ", ".join(f"{n} {m:.3f}" for n, m in medians.items()))
+        masks = sum(m for m in medians.values() if m == m)  # the configured filter's verdict is the pipeline's: NaN
+        print(f"  added {f - p:.3f} s = keep masks {masks:.3f} s + the rest {f - p - masks:.3f} s (metrics and plots "
+              f"of more filters)")
 
 
 if __name__ == "__main__":

@@ -181,14 +181,17 @@ def score_filters(run: PipelineRun, inputs: FilterInputs, names: tuple[str, ...]
 
 
 def collect(dataroot: str | Path, version: str, cfg: BenchConfig,
-            filter_names: tuple[str, ...] = tuple(FILTERS), run: PipelineRun | None = None) -> AuditData:
-    """Every keyframe of DATAROOT/VERSION through the pipeline, with its truth and every named filter's verdict."""
+            filter_names: tuple[str, ...] = tuple(FILTERS), run: PipelineRun | None = None,
+            lidar: SharedLidarSource | None = None) -> AuditData:
+    """Every keyframe of DATAROOT/VERSION through the pipeline, with its truth and every named filter's verdict.
+    run: a PipelineRun of this dataroot and cfg (main job), else one is made; lidar: the SharedLidarSource that
+    run's pipeline read through (so the audit's lidar filters reuse its sweeps), else a new one."""
     dataroot = Path(dataroot)
     truth_root(dataroot)
     nusc = open_nuscenes(dataroot, version)
     ego_truth = read_ego_motion(dataroot, version)
     anno_truth = read_annotation_motion(dataroot, version)
-    lidar = SharedLidarSource(nusc)  # what the pipeline's filter reads of the lidar, the audit's filters reuse
+    lidar = SharedLidarSource(nusc) if lidar is None else lidar  # what the pipeline read, the audit's filters reuse
     run = run_pipeline(dataroot, version, cfg, nusc=nusc, lidar=lidar) if run is None else run  # main job: its run
     if not len(run):
         reasons = "; ".join(s.reason for s in run.skipped[:3])

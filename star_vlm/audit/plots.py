@@ -7,6 +7,8 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.collections import PolyCollection  # noqa: E402
+from matplotlib.patches import Patch  # noqa: E402
 import numpy as np  # noqa: E402
 
 DPI = 110
@@ -68,11 +70,19 @@ def plot_filter_kinds(kinds: list[str], survival: dict[str, list[float]], path: 
     fig, ax = plt.subplots(figsize=(8.0, 4.2))
     x = np.arange(len(kinds))
     width = 0.8 / max(len(survival), 1)
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    bars, faces, handles = [], [], []  # every bar in one collection: one artist to build and draw, not one per bar
     for i, (name, values) in enumerate(survival.items()):
-        ax.bar(x - 0.4 + (i + 0.5) * width, np.nan_to_num(values), width, label=name)
+        colour = colours[i % len(colours)]
+        for left, top in zip(x - 0.4 + i * width, np.nan_to_num(values)):
+            bars.append([(left, 0.0), (left, top), (left + width, top), (left + width, 0.0)])
+            faces.append(colour)
+        handles.append(Patch(facecolor=colour, label=name))
+    ax.add_collection(PolyCollection(bars, facecolors=faces, edgecolors="none"))
+    ax.set_xlim(-0.6, len(kinds) - 0.4)
     ax.set_xticks(x, kinds)
     ax.set_ylabel("fraction kept")
     ax.set_ylim(0, 1.05)
     ax.set_title("Survival per truth kind (visible: vehicle, scenery; never visible: clutter, ghost, under-body)")
-    ax.legend(fontsize=7, ncol=4)
-    return _save(fig, path)
+    ax.legend(handles=handles, fontsize=7, ncol=5, loc="upper center", bbox_to_anchor=(0.5, -0.08))  # below the
+    return _save(fig, path)  # axes: never over a bar, and no search for the emptiest corner (loc="best") to pay

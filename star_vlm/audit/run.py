@@ -41,15 +41,17 @@ NOTES = {
 
 
 def run_audit(dataroot: str | Path, version: str, out: str | Path, cfg: BenchConfig = BenchConfig(),
-              filters: tuple[str, ...] | None = None, overwrite: bool = False, run=None) -> dict:
+              filters: tuple[str, ...] | None = None, overwrite: bool = False, run=None, lidar=None) -> dict:
     """Audit DATAROOT/VERSION (a simradar export) with config `cfg`, scoring the named filters (default: every
-    registered one); write OUT/audit.json and plots (a non-empty OUT only with `overwrite`); return the report."""
+    registered one); write OUT/audit.json and plots (a non-empty OUT only with `overwrite`); return the report.
+    run, lidar: a PipelineRun of this dataroot and cfg and the SharedLidarSource its pipeline read through (see
+    `collect`), so that a caller who ran the pipeline reads each LIDAR_TOP sweep once."""
     t0 = time.perf_counter()
     dataroot = Path(dataroot)
     truth_root(dataroot)
     out = check_out(out, overwrite, "audit files")
     names = tuple(FILTERS) if filters is None else tuple(dict.fromkeys(get_filter(n).name for n in filters))
-    data = collect(dataroot, version, cfg, names, run=run)  # run: a PipelineRun of this dataroot + cfg, or None
+    data = collect(dataroot, version, cfg, names, run=run, lidar=lidar)
     radii = tuple(sorted(set(SWEEP_RADIUS_PX) | {cfg.filter.paper.radius_px}))
     margins = tuple(sorted(set(SWEEP_DEPTH_MARGIN_M) | {cfg.filter.paper.depth_margin_m}))
     sweep = filter_sweep(data.radar, "nearest", radii, margins)

@@ -7,7 +7,8 @@ scene start). Each sweep goes lidar -> ego(t_sweep) -> global -> keyframe camera
 composed transform), so static points land where the camera sees them. With `move_with_boxes`, points inside an annotated box (the box
 taken back to the sweep time along its devkit velocity) are carried with that velocity to the camera time
 (translation only), as accumulating methods such as RC-PDA do. Per keyframe only the table walk is Python; every
-sweep is one vectorised transform.
+sweep is one vectorised transform, of the rows that two float32 plane tests (`_near_view`) leave of it: the camera
+sees about 1/8 of a 360-degree sweep, and the rows kept transform to the same bits as in the whole sweep.
 """
 from __future__ import annotations
 
@@ -29,6 +30,7 @@ LIDAR_COLUMNS = ("x", "y", "z", "intensity", "ring")
 MIN_DEPTH_M = 1.0  # in front of the camera by more than this, as the radar projection
 BOX_MARGIN_M = 0.2  # a lidar point this close outside a box still moves with it
 CARRY_REACH_M = 8.0  # points this far outside the camera's view frustum may still be carried into it
+CULL_SLACK_M = 0.05  # margin of the sweep's pre-cull over the exact view test (float32 rounding: ~1e-5 m at 100 m)
 
 
 @dataclass(frozen=True)
@@ -88,6 +90,23 @@ def _carry_with_boxes(cam_m: np.ndarray, batch: KeyframeBatch, b: int, dt_to_sam
     return out
 
 
+def _near_view(raw: np.ndarray, cam_from_lidar: np.ndarray, intrinsic: np.ndarray, width_px: float,
+               reach_m: float) -> np.ndarray:
+    """The rows of a sweep (raw (P, 5) float32, lidar frame) that may lie within reach_m of the camera's horizontal
+    view: inside the planes through the camera and the image's left and right edges (which together also leave
+    out all but a sliver behind the camera), each plane one float32 matrix-vector product, with CULL_SLACK_M to
+    spare over the exact test. Whole rows are kept, so their x, y, z keep the file's memory layout and transform to
+    the same bits as in the full sweep."""
+    lo, hi = -intrinsic[0, 2] / intrinsic[0, 0], (width_px - intrinsic[0, 2]) / intrinsic[0, 0]
+    x_row, z_row = cam_from_lidar[0], cam_from_lidar[2]
+    planes = np.stack([x_row - hi * z_row, lo * z_row - x_row])  # plane . (x, y, z, 1) <= bound: in view
+    bound = (reach_m + CULL_SLACK_M - planes[:, 3]).astype(np.float32)
+    planes, xyz = planes[:, :3].astype(np.float32), raw[:, :3]
+    near = xyz @ planes[0] <= bound[0]
+    near &= xyz @ planes[1] <= bound[1]
+    return raw.compress(near, axis=0)
+
+
 def _in_frustum(cam_m: np.ndarray, intrinsic: np.ndarray, width_px: float, height_px: float,
                 reach_m: float) -> np.ndarray:
     """(P,) bool: within reach_m of the camera's view frustum (in front of MIN_DEPTH_M, inside the image)."""
@@ -138,7 +157,9 @@ class LidarSource:
         for i, (b, sample, camera_us, sd) in enumerate(jobs):
             width, height_px = batch.image_size_px[b]
             intrinsic = batch.intrinsic[b].astype(np.float32)
-            xyz = read_lidar_bin(Path(self.nusc.dataroot) / sd["filename"])[:, :3]  # float32, sensor frame
+            raw = read_lidar_bin(Path(self.nusc.dataroot) / sd["filename"])
+            reach_m = CARRY_REACH_M if move_with_boxes else 0.0
+            xyz = _near_view(raw, cam_from_lidar[i], intrinsic, width, reach_m)[:, :3]  # float32, sensor frame
             cam = _transform(cam_from_lidar[i], xyz)  # float32: ~10 um at 100 m
             z_ego = xyz @ ego_from_lidar[i, 2, :3].astype(np.float32) + np.float32(ego_from_lidar[i, 2, 3])
             if move_with_boxes:
@@ -147,12 +168,12 @@ class LidarSource:
                 cam = _carry_with_boxes(cam, batch, b, 1e-6 * (sample["timestamp"] - sd["timestamp"]),
                                         1e-6 * (camera_us - sd["timestamp"]))
             front = cam[:, 2] > MIN_DEPTH_M
-            cam, z_ego = cam[front], z_ego[front]
+            cam, z_ego = cam.compress(front, axis=0), z_ego.compress(front)  # compress: the rows kept, in order
             pix = (cam @ intrinsic.T)[:, :2] / cam[:, 2:3]
             inside = (pix[:, 0] >= 0) & (pix[:, 0] < width) & (pix[:, 1] >= 0) & (pix[:, 1] < height_px)
-            uv.append(pix[inside])
-            depth.append(cam[inside, 2])
-            height.append(z_ego[inside])
+            uv.append(pix.compress(inside, axis=0))
+            depth.append(cam[:, 2].compress(inside))
+            height.append(z_ego.compress(inside))
             counts.append(int(inside.sum()))
-        cat = lambda parts, shape: np.concatenate(parts).astype(np.float64) if parts else np.zeros(shape)  # noqa: E731
+        cat = lambda parts, shape: np.concatenate(parts, dtype=np.float64) if parts else np.zeros(shape)  # noqa: E731
         return LidarBatch(cat(uv, (0, 2)), cat(depth, (0,)), cat(height, (0,)), np.repeat(owner, counts), has)

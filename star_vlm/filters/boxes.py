@@ -14,16 +14,46 @@ from star_vlm.config import BoxesParams
 from star_vlm.filters.doppler import on_box_pairs
 from star_vlm.filters.inputs import FilterInputs
 
+BEARING_SPARE_RAD = 1e-6  # margin of the bearing pre-test over the sphere test (rounding is ~1e-15 rad)
+
 
 def slab_interval(origin: np.ndarray, direction: np.ndarray, half: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(t_in, t_out) of rays origin + t direction through axis-aligned boxes |x| <= half (box frame, (Q, D) each,
-    D = 2 or 3): the slab test; t_in > t_out where the ray misses."""
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t1, t2 = (-half - origin) / direction, (half - origin) / direction
-    parallel, inside = direction == 0, np.abs(origin) <= half
-    t_in = np.where(parallel, np.where(inside, -np.inf, np.inf), np.minimum(t1, t2)).max(axis=1)
-    t_out = np.where(parallel, np.where(inside, np.inf, -np.inf), np.maximum(t1, t2)).min(axis=1)
+    D = 2 or 3): the slab test, one axis at a time; t_in > t_out where the ray misses."""
+    t_in, t_out = np.full(len(origin), -np.inf), np.full(len(origin), np.inf)
+    for o, d, h in zip(origin.T, direction.T, half.T):
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t1, t2 = (-h - o) / d, (h - o) / d
+        parallel, inside = d == 0, np.abs(o) <= h
+        t_in = np.maximum(t_in, np.where(parallel, np.where(inside, -np.inf, np.inf), np.minimum(t1, t2)))
+        t_out = np.minimum(t_out, np.where(parallel, np.where(inside, np.inf, -np.inf), np.maximum(t1, t2)))
     return t_in, t_out
+
+
+def _bearing_may_meet(target: np.ndarray, centre: np.ndarray, reach: np.ndarray, point: np.ndarray,
+                      box: np.ndarray) -> np.ndarray:
+    """(Q,) bool per (point, box) pair, True wherever `_sphere_meets_ray` can be: seen from above (camera x-z
+    plane), a ray within the sphere's radius of its centre has a bearing within asin(radius / distance) of the
+    centre's (any bearing when the camera is inside that circle). Costs three gathers per pair."""
+    bearing = np.arctan2(target[:, 0], target[:, 2])  # per point
+    distance = np.hypot(centre[:, 0], centre[:, 2])
+    spread = np.where(distance > reach, np.arcsin(np.minimum(reach / np.maximum(distance, 1e-300), 1.0)), np.pi)
+    gap = np.abs(bearing[point] - np.arctan2(centre[:, 0], centre[:, 2])[box])
+    return np.minimum(gap, 2 * np.pi - gap) <= spread[box] + BEARING_SPARE_RAD
+
+
+def _sphere_meets_ray(target: np.ndarray, centre: np.ndarray, reach: np.ndarray, point: np.ndarray,
+                     box: np.ndarray) -> np.ndarray:
+    """(Q,) bool per (point, box) pair: box's bounding sphere (centre (A, 3), radius reach (A,), camera frame)
+    comes within its radius of the segment camera -> target[point] ((N, 3)). Component by component (no (Q, 3)
+    gathers), the sums over x, y, z in order."""
+    t = [target[:, j] for j in range(3)]
+    length_sq = (t[0] * t[0] + t[1] * t[1]) + t[2] * t[2]  # per point
+    c = [centre[box, j] for j in range(3)]
+    tp = [t[j][point] for j in range(3)]
+    along = np.clip(((c[0] * tp[0] + c[1] * tp[1]) + c[2] * tp[2]) / length_sq[point], 0.0, 1.0)
+    d = [c[j] - along * tp[j] for j in range(3)]
+    return np.sqrt((d[0] * d[0] + d[1] * d[1]) + d[2] * d[2]) <= reach[box]
 
 
 def ray_entry_fraction(inputs: FilterInputs) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -35,10 +65,11 @@ def ray_entry_fraction(inputs: FilterInputs) -> tuple[np.ndarray, np.ndarray, np
     rot_all = np.einsum("aij,ajk->aik", cam_from_global[:, :3, :3], batch.ann_rotation_global)  # box -> camera
     centre_all = np.einsum("aij,aj->ai", cam_from_global[:, :3, :3], batch.ann_center_global_m) + cam_from_global[:, :3, 3]
     reach = np.linalg.norm(batch.ann_size_wlh_m, axis=1) / 2  # bounding sphere radius
+    ahead = _bearing_may_meet(inputs.camera_xyz_m, centre_all, reach, point, box)  # the exact test on these only
+    point, box = point[ahead], box[ahead]
+    near = _sphere_meets_ray(inputs.camera_xyz_m, centre_all, reach, point, box)
+    point, box = point[near], box[near]
     target = inputs.camera_xyz_m[point]
-    along = np.clip(np.sum(centre_all[box] * target, axis=1) / np.sum(target * target, axis=1), 0.0, 1.0)
-    near = np.linalg.norm(centre_all[box] - along[:, None] * target, axis=1) <= reach[box]  # sphere meets the ray
-    point, box, target = point[near], box[near], target[near]
     rot = rot_all[box]
     origin = np.einsum("qji,qj->qi", rot, -centre_all[box])  # camera origin in the box frame
     direction = np.einsum("qji,qj->qi", rot, target)  # camera -> point, box frame

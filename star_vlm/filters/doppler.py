@@ -20,11 +20,23 @@ def on_box_pairs(inputs: FilterInputs, margin_m: float) -> tuple[np.ndarray, np.
 def _on_box_pairs(inputs: FilterInputs, margin_m: float) -> tuple[np.ndarray, np.ndarray]:
     batch = inputs.batch
     point, box = inputs.box_pairs
-    rel = inputs.global_xyz_m[point] - batch.ann_center_global_m[box]
-    local = np.einsum("qji,qj->qi", batch.ann_rotation_global[box], rel)  # box frame: x length, y width
-    half = batch.ann_size_wlh_m[box][:, [1, 0]] / 2 + margin_m
-    on = np.all(np.abs(local[:, :2]) <= half, axis=1)
+    rel = inputs.memo(("box_rel",), lambda: box_offsets_m(inputs))
+    half = batch.ann_size_wlh_m / 2 + margin_m  # (A, 3) per box: width, length, height
+    rot = batch.ann_rotation_global
+    upright = (rot[:, 2, 0] == 0) & (rot[:, 2, 1] == 0)  # local x, y take nothing of global z: a turn in x-y
+    reach_sq = (np.hypot(half[:, 0], half[:, 1]) * (1 + 1e-9) + 1e-9) ** 2  # the grown footprint's circumcircle
+    near = np.flatnonzero(~upright[box] | (rel[0] * rel[0] + rel[1] * rel[1] <= reach_sq[box]))  # tested exactly
+    point, box, rel = point[near], box[near], [r[near] for r in rel]
+    # box frame R^T (p - c), x along the length, y along the width; summed over the rows of R in order
+    local_x, local_y = ((rot[box, 0, i] * rel[0] + rot[box, 1, i] * rel[1]) + rot[box, 2, i] * rel[2] for i in (0, 1))
+    on = (np.abs(local_x) <= half[box, 1]) & (np.abs(local_y) <= half[box, 0])
     return point[on], box[on]
+
+
+def box_offsets_m(inputs: FilterInputs) -> list[np.ndarray]:
+    """x, y, z of p - c (global frame) for each `box_pairs` (point, box), one component array at a time."""
+    point, box = inputs.box_pairs
+    return [inputs.global_xyz_m[point, j] - inputs.batch.ann_center_global_m[box, j] for j in range(3)]
 
 
 def doppler_keep(inputs: FilterInputs, params: DopplerParams) -> np.ndarray:

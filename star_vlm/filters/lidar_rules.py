@@ -3,7 +3,8 @@ accumulated lidar depth). Both compare each radar point with the projected LIDAR
 a keyframe without lidar, or a point with too few lidar points around it, gets no verdict and is kept.
 
 One k-d tree serves the whole batch: keyframes are laid side by side along u, each shifted by more than the search
-reach, so no neighbour is ever taken from another keyframe; distances are then recomputed from the true pixels.
+reach, so no neighbour is ever taken from another keyframe; it holds only the lidar points in the grid cells around
+the radar points (`nearby.rows_near`), the only ones a search within the reach can return.
 """
 from __future__ import annotations
 
@@ -13,6 +14,7 @@ from scipy.spatial import cKDTree
 from star_vlm.config import LidarDepthParams, LidarNeighboursParams
 from star_vlm.data.lidar import LidarBatch
 from star_vlm.filters.inputs import FilterInputs
+from star_vlm.filters.nearby import ball_pairs, rows_near
 
 GROUND_HEIGHT_M = 0.3  # lidar points lower than this in their ego frame are ground, ignored by the z-test
 
@@ -38,10 +40,14 @@ def lidar_neighbours_keep(inputs: FilterInputs, params: LidarNeighboursParams) -
     tolerance = params.tolerance_near_m + (params.tolerance_far_m - params.tolerance_near_m) * w
     reach = max(params.radius_near_px, params.radius_far_px)
     shift = _shift_px(inputs, reach)
-    tree = cKDTree(_side_by_side(lidar.uv_px, lidar.keyframe, shift), balanced_tree=False, compact_nodes=False)
-    dist, idx = tree.query(_side_by_side(inputs.uv_px, inputs.keyframe, shift), k=params.neighbours,
-                           distance_upper_bound=reach * (1 + 1e-9))
-    dist, idx = dist.reshape(n, -1), idx.reshape(n, -1)
+    lidar_xy = _side_by_side(lidar.uv_px, lidar.keyframe, shift)
+    radar_xy = _side_by_side(inputs.uv_px, inputs.keyframe, shift)
+    rows = rows_near(lidar_xy, radar_xy, reach * (1 + 1e-9))  # the tree holds only lidar points some search can reach
+    if not len(rows):
+        return keep
+    tree = cKDTree(lidar_xy[rows], balanced_tree=False, compact_nodes=False)
+    dist, idx = tree.query(radar_xy, k=params.neighbours, distance_upper_bound=reach * (1 + 1e-9))
+    dist, idx = dist.reshape(n, -1), np.append(rows, len(lidar))[idx.reshape(n, -1)]  # lidar rows; none: len(lidar)
     found = (idx < len(lidar)) & (dist <= radius[:, None])
     lidar_depth = lidar.depth_m[np.minimum(idx, len(lidar) - 1)]
     agree = found & (np.abs(lidar_depth - inputs.depth_m[:, None]) <= tolerance[:, None])
@@ -55,17 +61,14 @@ def closer_lidar_counts(inputs: FilterInputs, lidar: LidarBatch, window_px: floa
     removed), and how many of them are nearer than the radar depth by more than margin_m."""
     n = len(inputs)
     use = lidar.height_ego_m >= GROUND_HEIGHT_M
-    uv, depth, owner = lidar.uv_px[use], lidar.depth_m[use], lidar.keyframe[use]
+    uv, depth, owner = lidar.uv_px.compress(use, axis=0), lidar.depth_m[use], lidar.keyframe[use]
     if not n or not len(depth):
         return np.zeros(n, np.int64), np.zeros(n, np.int64)
     shift = _shift_px(inputs, window_px)
-    tree = cKDTree(_side_by_side(uv, owner, shift), balanced_tree=False, compact_nodes=False)
-    hits = tree.query_ball_point(_side_by_side(inputs.uv_px, inputs.keyframe, shift), r=window_px, p=np.inf)
-    lengths = np.fromiter(map(len, hits), dtype=np.int64, count=n)
-    flat = np.fromiter((i for h in hits for i in h), dtype=np.int64, count=int(lengths.sum()))
-    radar = np.repeat(np.arange(n), lengths)
+    radar, flat = ball_pairs(_side_by_side(uv, owner, shift), _side_by_side(inputs.uv_px, inputs.keyframe, shift),
+                             window_px, p=np.inf)
     closer = np.bincount(radar, weights=depth[flat] < inputs.depth_m[radar] - margin_m, minlength=n)
-    return lengths, closer.astype(np.int64)
+    return np.bincount(radar, minlength=n), closer.astype(np.int64)
 
 
 def lidar_depth_keep(inputs: FilterInputs, params: LidarDepthParams) -> np.ndarray:

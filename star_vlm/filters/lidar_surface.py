@@ -26,7 +26,6 @@ Batched over keyframes: k-d trees and bearing bins in the ground plane with keyf
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from star_vlm.config import LidarSurfaceParams
 from star_vlm.data.lidar import LidarBatch
@@ -34,16 +33,20 @@ from star_vlm.filters.boxes import boxes_keep
 from star_vlm.filters.doppler import on_box_pairs
 from star_vlm.filters.inputs import FilterInputs
 from star_vlm.filters.lidar_rules import GROUND_HEIGHT_M
+from star_vlm.filters.nearby import ball_pairs
 from star_vlm.filters.sight import (
-    KEYFRAME_SHIFT_M, ball_pairs, beyond_lidar_reach, ground_plane_xy, lowest_seen_height_boxes,
+    KEYFRAME_SHIFT_M, beyond_lidar_reach, ground_plane_xy, lowest_seen_height_boxes,
     lowest_seen_height_lidar, own_box, own_box_entry_m, seen_share, stays_in_image,
 )
 
-def lidar_camera_xyz_m(lidar: LidarBatch, intrinsic: np.ndarray) -> np.ndarray:
-    """(L, 3) camera-frame position of each projected lidar point, from its pixel and depth (the exact inverse)."""
-    k_inv = np.linalg.inv(intrinsic)[lidar.keyframe]
-    uv1 = np.column_stack([lidar.uv_px, np.ones(len(lidar))])
-    return np.einsum("lij,lj->li", k_inv, uv1) * lidar.depth_m[:, None]
+def lidar_camera_xyz_m(lidar: LidarBatch, intrinsic: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
+    """(R, 3) camera-frame position of the projected lidar points `rows` (default: all), from pixel and depth (the
+    exact inverse): (K^-1 (u, v, 1)) depth, one component at a time, the sum over u, v, 1 in order."""
+    rows = np.arange(len(lidar)) if rows is None else rows
+    k_inv = np.linalg.inv(intrinsic).reshape(-1, 9).T.copy()  # (9, B): entry (i, j) of every keyframe's K^-1
+    b, u, v, depth = lidar.keyframe[rows], lidar.uv_px[rows, 0], lidar.uv_px[rows, 1], lidar.depth_m[rows]
+    return np.column_stack([((k_inv[3 * i][b] * u + k_inv[3 * i + 1][b] * v) + k_inv[3 * i + 2][b] * 1.0) * depth
+                            for i in range(3)])
 
 
 def camera_visible(lidar: LidarBatch, occluder: np.ndarray, which: np.ndarray, image_size_px: np.ndarray,
@@ -75,14 +78,14 @@ def camera_visible(lidar: LidarBatch, occluder: np.ndarray, which: np.ndarray, i
     return depth <= best + p.depth_margin_m + p.depth_margin_rel * depth
 
 
-def camera_height_m(lidar: LidarBatch, xyz_camera_m: np.ndarray, up_camera: np.ndarray, keyframes: int) -> np.ndarray:
-    """(B,) camera height above the ego ground of each keyframe: ego z - up . p of its first lidar point (the same
-    for every point of a rigid sweep); 0 where a keyframe has no lidar."""
+def camera_height_m(lidar: LidarBatch, intrinsic: np.ndarray, up_camera: np.ndarray, keyframes: int) -> np.ndarray:
+    """(B,) camera height above the ego ground of each keyframe: ego z - up . p of its first lidar point (p: its
+    camera-frame position; the same for every point of a rigid sweep); 0 where a keyframe has no lidar."""
     first = np.searchsorted(lidar.keyframe, np.arange(keyframes))
     has = np.bincount(lidar.keyframe, minlength=keyframes) > 0
     out = np.zeros(keyframes)
     i = first[has]
-    out[has] = lidar.height_ego_m[i] - np.sum(xyz_camera_m[i] * up_camera[has], axis=1)
+    out[has] = lidar.height_ego_m[i] - np.sum(lidar_camera_xyz_m(lidar, intrinsic, i) * up_camera[has], axis=1)
     return out
 
 
@@ -115,10 +118,9 @@ def persistent(inputs: FilterInputs, rows: np.ndarray, p: LidarSurfaceParams) ->
     history = inputs.earlier_radar(p.history_sweeps)
     still = np.abs(history.radial_velocity_comp_mps) <= tol
     side_by_side = lambda xy, k: np.column_stack([xy[:, 0] + k * KEYFRAME_SHIFT_M, xy[:, 1]])  # noqa: E731
-    tree = cKDTree(side_by_side(history.xy_global_m[still], history.keyframe[still]), balanced_tree=False,
-                   compact_nodes=False)
     radius = p.persistence_radius_m + p.persistence_radius_per_m * inputs.range_m[rows]
-    point, hit = ball_pairs(tree, side_by_side(inputs.global_xyz_m[rows, :2], inputs.keyframe[rows]), radius)
+    point, hit = ball_pairs(side_by_side(history.xy_global_m[still], history.keyframe[still]),
+                            side_by_side(inputs.global_xyz_m[rows, :2], inputs.keyframe[rows]), radius)
     base = int(history.sweep.max(initial=0)) + 1
     pairs = np.unique(point * base + history.sweep[still][hit])  # one vote per earlier sweep
     votes = np.bincount(pairs // base, minlength=len(rows))
@@ -133,11 +135,11 @@ def lidar_surface_keep(inputs: FilterInputs, p: LidarSurfaceParams) -> np.ndarra
         return np.zeros(n, dtype=bool)
     batch = inputs.batch
     solid = np.flatnonzero(lidar.height_ego_m >= GROUND_HEIGHT_M)
-    xyz = lidar_camera_xyz_m(lidar, batch.intrinsic)
-    lidar_xy = ground_plane_xy(xyz[solid], lidar.keyframe[solid], batch.camera_from_global)
+    lidar_xy = ground_plane_xy(lidar_camera_xyz_m(lidar, batch.intrinsic, solid), lidar.keyframe[solid],
+                               batch.camera_from_global)
     point_xy = ground_plane_xy(inputs.camera_xyz_m, inputs.keyframe, batch.camera_from_global)
     radius = np.minimum(p.bev_radius_m + p.bev_radius_per_m * inputs.range_m, p.bev_radius_max_m)
-    owner, hit = ball_pairs(cKDTree(lidar_xy, balanced_tree=False, compact_nodes=False), point_xy, radius)
+    owner, hit = ball_pairs(lidar_xy, point_xy, radius)
     count = np.bincount(owner, minlength=n)
     own = own_box(inputs, p.boxes.on_box_margin_m)
     on_box = own >= 0
@@ -154,13 +156,13 @@ def lidar_surface_keep(inputs: FilterInputs, p: LidarSurfaceParams) -> np.ndarra
     keep[rows[~persistent(inputs, rows, p)]] = False
     if p.seen_fraction > 0:
         rows = np.flatnonzero(keep)
-        keep[rows[seen_share_of(inputs, p, rows, lidar, xyz, solid, lidar_xy, point_xy, owner, hit, own)
+        keep[rows[seen_share_of(inputs, p, rows, lidar, solid, lidar_xy, point_xy, owner, hit, own)
                   < p.seen_fraction]] = False
     return keep
 
 
 def seen_share_of(inputs: FilterInputs, p: LidarSurfaceParams, rows: np.ndarray, lidar: LidarBatch,
-                  xyz: np.ndarray, solid: np.ndarray, lidar_xy: np.ndarray, point_xy: np.ndarray, owner: np.ndarray,
+                  solid: np.ndarray, lidar_xy: np.ndarray, point_xy: np.ndarray, owner: np.ndarray,
                   hit: np.ndarray, own: np.ndarray) -> np.ndarray:
     """(len(rows),) share of each radar point's surface band (its box's heights on a box, else the ground up to the
     highest of its lidar surface points, else its own height) that the camera sees over the lidar and box
@@ -168,7 +170,7 @@ def seen_share_of(inputs: FilterInputs, p: LidarSurfaceParams, rows: np.ndarray,
     top and bottom edges at its depth (level camera). solid: the non-ground lidar points (lidar_xy: theirs);
     owner, hit: the (radar point, solid lidar point) pairs of its surface; own: each radar point's box or -1."""
     batch, n = inputs.batch, len(inputs)
-    h_cam = camera_height_m(lidar, xyz, batch.camera_from_global[:, :3, 2], len(batch))
+    h_cam = camera_height_m(lidar, batch.intrinsic, batch.camera_from_global[:, :3, 2], len(batch))
     ground_z = batch.camera_position_global_m[:, 2] - h_cam  # global z of each keyframe's ego ground
     low, high = np.zeros(n), np.full(n, -np.inf)  # a surface stands on the ground, up to its highest lidar point
     np.maximum.at(high, owner, lidar.height_ego_m[solid[hit]])

@@ -18,21 +18,12 @@ The seen share of the surface is the part of its height band between that lowest
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial import cKDTree
 
-from star_vlm.filters.boxes import slab_interval
+from star_vlm.filters.boxes import BEARING_SPARE_RAD, slab_interval
 from star_vlm.filters.doppler import on_box_pairs
 from star_vlm.filters.inputs import FilterInputs
 
 KEYFRAME_SHIFT_M = 1.0e5  # keyframes side by side in the ground plane, farther apart than any search reach
-
-
-def ball_pairs(tree: cKDTree, query: np.ndarray, radius: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
-    """(query row, tree row) of every pair within `radius` (per query row or one value)."""
-    hits = tree.query_ball_point(query, r=radius)
-    lengths = np.fromiter(map(len, hits), dtype=np.int64, count=len(query))
-    flat = np.fromiter((i for h in hits for i in h), dtype=np.int64, count=int(lengths.sum()))
-    return np.repeat(np.arange(len(query)), lengths), flat
 
 
 def ground_plane_xy(xyz_camera_m: np.ndarray, keyframe: np.ndarray, camera_from_global: np.ndarray) -> np.ndarray:
@@ -42,9 +33,9 @@ def ground_plane_xy(xyz_camera_m: np.ndarray, keyframe: np.ndarray, camera_from_
     forward = np.array([0.0, 0.0, 1.0]) - up[:, 2:3] * up
     forward /= np.linalg.norm(forward, axis=1, keepdims=True)
     side = np.cross(up, forward)
-    p = xyz_camera_m
-    return np.column_stack([np.sum(p * forward[keyframe], axis=1) + keyframe * KEYFRAME_SHIFT_M,
-                            np.sum(p * side[keyframe], axis=1)])
+    p = [xyz_camera_m[:, j] for j in range(3)]
+    dot = lambda axis: (p[0] * axis[keyframe, 0] + p[1] * axis[keyframe, 1]) + p[2] * axis[keyframe, 2]  # noqa: E731
+    return np.column_stack([dot(forward) + keyframe * KEYFRAME_SHIFT_M, dot(side)])
 
 
 def own_box(inputs: FilterInputs, margin_m: float) -> np.ndarray:
@@ -63,11 +54,29 @@ def ray_box_fractions(inputs: FilterInputs, point: np.ndarray, box: np.ndarray,
     and leaves the box footprint (grown by grow_m), as fractions of the way (2-D slab test, upright boxes);
     t_in > t_out: missed."""
     batch = inputs.batch
-    rot = batch.ann_rotation_global[box][:, :2, :2]  # upright boxes: yaw only
-    camera_xy = batch.camera_position_global_m[inputs.keyframe[point], :2]
-    origin = np.einsum("qji,qj->qi", rot, camera_xy - batch.ann_center_global_m[box, :2])
-    direction = np.einsum("qji,qj->qi", rot, inputs.global_xyz_m[point, :2] - camera_xy)
-    return slab_interval(origin, direction, batch.ann_size_wlh_m[box][:, [1, 0]] / 2 + grow_m)
+    rot = batch.ann_rotation_global  # upright boxes: yaw only, the x-y block
+    camera_x, camera_y = (batch.camera_position_global_m[inputs.keyframe[point], j] for j in (0, 1))
+    to_box = (camera_x - batch.ann_center_global_m[box, 0], camera_y - batch.ann_center_global_m[box, 1])
+    ray = (inputs.global_xyz_m[point, 0] - camera_x, inputs.global_xyz_m[point, 1] - camera_y)
+    local = lambda v, i: rot[box, 0, i] * v[0] + rot[box, 1, i] * v[1]  # noqa: E731  (R^T v)_i
+    origin = np.column_stack([local(to_box, 0), local(to_box, 1)])
+    direction = np.column_stack([local(ray, 0), local(ray, 1)])
+    return slab_interval(origin, direction, (batch.ann_size_wlh_m[:, [1, 0]] / 2 + grow_m)[box])
+
+
+def bearing_may_cross(inputs: FilterInputs, point: np.ndarray, box: np.ndarray, grow_m: float = 0.0) -> np.ndarray:
+    """(Q,) bool per (point, box) pair of one keyframe, True wherever the ground-plane ray from the camera to the
+    point can cross the box footprint (grown by grow_m): its bearing from the camera is within asin(r / d) of the
+    box centre's (r: the footprint's circumradius, d: the centre's distance; any bearing when d <= r)."""
+    batch = inputs.batch
+    camera_xy = batch.camera_position_global_m[:, :2]
+    ray = inputs.global_xyz_m[:, :2] - camera_xy[inputs.keyframe]
+    to_box = batch.ann_center_global_m[:, :2] - camera_xy[batch.ann_keyframe]
+    distance = np.hypot(to_box[:, 0], to_box[:, 1])
+    radius = np.hypot(batch.ann_size_wlh_m[:, 0] / 2 + grow_m, batch.ann_size_wlh_m[:, 1] / 2 + grow_m)
+    spread = np.where(distance > radius, np.arcsin(np.minimum(radius / np.maximum(distance, 1e-300), 1.0)), np.pi)
+    gap = np.abs(np.arctan2(ray[:, 1], ray[:, 0])[point] - np.arctan2(to_box[:, 1], to_box[:, 0])[box])
+    return np.minimum(gap, 2 * np.pi - gap) <= spread[box] + BEARING_SPARE_RAD
 
 
 def _bins_per_keyframe(bearing_bin_deg: float) -> int:
@@ -156,7 +165,8 @@ def lowest_seen_height_boxes(inputs: FilterInputs, rows: np.ndarray, own: np.nda
     point, box = inputs.box_pairs
     select = np.full(len(inputs), -1, dtype=np.int64)
     select[rows] = np.arange(len(rows))
-    pair = (select[point] >= 0) & (box != own[point])
+    pair = np.flatnonzero((select[point] >= 0) & (box != own[point]))
+    pair = pair[bearing_may_cross(inputs, point[pair], box[pair])]  # the others' rays miss the footprint
     point, box = point[pair], box[pair]
     t_in, t_out = ray_box_fractions(inputs, point, box)
     length = np.linalg.norm(inputs.global_xyz_m[point, :2] - batch.camera_position_global_m[inputs.keyframe[point], :2],

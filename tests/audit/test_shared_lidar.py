@@ -64,3 +64,20 @@ def test_the_pipeline_verdict_of_the_configured_filter_is_the_registry_verdict(s
     fresh = apply_filter(cfg.filter, filter_inputs(run, LidarSource(nusc)))
     np.testing.assert_array_equal(run.radar.kept, fresh)
     assert run.radar.kept.any() and not run.radar.kept.all()
+
+
+def test_a_caller_that_ran_the_pipeline_through_a_shared_source_has_each_sweep_read_once(sim_dataset, monkeypatch):
+    from star_vlm.data.tables import open_nuscenes
+    from star_vlm.pipeline_run import run_pipeline
+
+    files = []
+    original = lidar_module.read_lidar_bin
+    monkeypatch.setattr(lidar_module, "read_lidar_bin", lambda path: files.append(str(path)) or original(path))
+    cfg = load_bench_config(overrides=["filter.name=lidar_surface"])
+    nusc = open_nuscenes(sim_dataset, "v1.0-sim")
+    lidar = SharedLidarSource(nusc)  # as the main job would: one source for its pipeline run and its audit
+    run = run_pipeline(sim_dataset, "v1.0-sim", cfg, nusc=nusc, lidar=lidar)
+    read_by_pipeline = len(files)
+    data = collect(sim_dataset, "v1.0-sim", cfg, ("lidar_surface", "lidar_depth", "lidar_neighbours"), run=run,
+                   lidar=lidar)
+    assert read_by_pipeline == data.filters.lidar_keyframes > 0 and len(files) == read_by_pipeline

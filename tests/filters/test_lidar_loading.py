@@ -9,6 +9,7 @@ import lidar_root
 import tinyroot
 from star_vlm.config import BenchConfig
 from star_vlm.data.batch_loader import load_batch
+from star_vlm.data import lidar as lidar_module
 from star_vlm.data.lidar import LidarSource, read_lidar_bin
 from star_vlm.data.loader import ordered_samples
 from star_vlm.data.tables import open_nuscenes
@@ -72,3 +73,27 @@ def test_real_scene_0061_sweep_reads_as_five_columns():
     points = read_lidar_bin(REAL)
     assert points.shape == (34688, 5)
     assert set(np.unique(points[:, 4]).astype(int)) == set(range(32))  # HDL-32E ring index
+
+
+@pytest.mark.parametrize("reach_m", [0.0, 8.0])
+def test_the_sweep_pre_cull_keeps_every_point_the_exact_view_test_keeps(reach_m):
+    rng = np.random.default_rng(11)
+    raw = np.column_stack([rng.uniform(-80, 80, (50000, 3)), rng.uniform(0, 1, (50000, 2))]).astype(np.float32)
+    raw[:, 2] /= 8.0
+    yaw = 0.7
+    cam_from_lidar = np.array([[-np.sin(yaw), np.cos(yaw), 0.0, 0.3], [0.0, 0.0, -1.0, 1.2],
+                               [np.cos(yaw), np.sin(yaw), 0.0, -0.5], [0.0, 0.0, 0.0, 1.0]], dtype=np.float32)
+    intrinsic = np.array([[1266.4, 0.0, 816.3], [0.0, 1266.4, 491.5], [0.0, 0.0, 1.0]], dtype=np.float32)
+    kept = lidar_module._near_view(raw, cam_from_lidar, intrinsic, 1600.0, reach_m)
+    cam = lidar_module._transform(cam_from_lidar, raw[:, :3])
+    if reach_m:
+        want = lidar_module._in_frustum(cam, intrinsic, 1600.0, 900.0, reach_m)
+    else:
+        front = cam[:, 2] > lidar_module.MIN_DEPTH_M
+        u = (cam[:, 0] * intrinsic[0, 0] + cam[:, 2] * intrinsic[0, 2]) / np.where(front, cam[:, 2], 1.0)
+        want = front & (u >= 0) & (u < 1600.0)
+    rows = {r.tobytes() for r in kept}
+    assert all(r.tobytes() in rows for r in raw[want]) and want.sum() > 1000
+    assert len(kept) < 0.5 * len(raw)  # the points behind and beside the camera are gone
+    np.testing.assert_array_equal(lidar_module._transform(cam_from_lidar, kept[:, :3]),
+                                  cam[np.isin([r.tobytes() for r in raw], list(rows))])  # the same bits

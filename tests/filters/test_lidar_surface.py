@@ -146,7 +146,8 @@ def test_lidar_unprojection_and_camera_height_are_exact():
     np.testing.assert_allclose(xyz, [[5.0, -1.0, 20.0], [-2.0, -0.4, 35.0], [-3.0, -2.5, 12.0]], atol=1e-9)
     raised = lidar.__class__(lidar.uv_px, lidar.depth_m, lidar.height_ego_m + 1.5, lidar.keyframe, lidar.has_lidar)
     up = batch(3).camera_from_global[:, :3, 2]
-    assert camera_height_m(raised, xyz, up, 3) == pytest.approx([1.5, 1.5, 0.0])
+    assert camera_height_m(raised, batch(3).intrinsic, up, 3) == pytest.approx([1.5, 1.5, 0.0])
+    np.testing.assert_array_equal(lidar_camera_xyz_m(lidar, batch(2).intrinsic, np.array([2, 0])), xyz[[2, 0]])
 
 
 def test_a_point_that_its_body_carries_out_of_the_image_is_dropped():
