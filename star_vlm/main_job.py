@@ -128,12 +128,18 @@ def simulate(cfg: SimStep, data_dir: Path) -> None:
                            "its message is above")
 
 
-def pipeline_and_bench(data: Path, bench: Path, bench_cfg) -> tuple[object, dict]:
-    """Run the pipeline once and write the bench from it; skipped samples are reported in one line."""
+def pipeline_and_bench(data: Path, bench: Path, bench_cfg) -> tuple[object, dict, object]:
+    """Run the pipeline once and write the bench from it; skipped samples are reported in one line. Returns the
+    run, the bench summary and the lidar source that keeps the sweeps a configured lidar filter read (the audit
+    reuses them)."""
+    from star_vlm.audit.shared_lidar import SharedLidarSource
+    from star_vlm.data.tables import open_nuscenes
     from star_vlm.pipeline_run import run_pipeline
     from star_vlm.qa.build import SkippedSampleWarning, build_bench
 
-    run = run_pipeline(data, VERSION, bench_cfg)
+    nusc = open_nuscenes(data, VERSION)
+    lidar = SharedLidarSource(nusc)
+    run = run_pipeline(data, VERSION, bench_cfg, nusc=nusc, lidar=lidar)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", SkippedSampleWarning)
         summary = build_bench(data, VERSION, bench, bench_cfg, overwrite=True, progress=False, run=run)
@@ -144,14 +150,14 @@ def pipeline_and_bench(data: Path, bench: Path, bench_cfg) -> tuple[object, dict
     if skipped:
         _say(f"bench {bench.name}: {len(skipped)} samples skipped (e.g. {skipped[0].message}); "
              f"all listed in {bench / 'bench_summary.json'}")
-    return run, summary
+    return run, summary, lidar
 
 
-def audit(data: Path, out: Path, bench_cfg, run) -> dict:
-    """The audit of the dataset, from the same PipelineRun as the bench."""
+def audit(data: Path, out: Path, bench_cfg, run, lidar) -> dict:
+    """The audit of the dataset, from the same PipelineRun (and lidar sweeps) as the bench."""
     from star_vlm.audit.run import run_audit
 
-    return run_audit(data, VERSION, out, bench_cfg, overwrite=True, run=run)
+    return run_audit(data, VERSION, out, bench_cfg, overwrite=True, run=run, lidar=lidar)
 
 
 def eval_subset(records, out: Path, cfg: EvalStep) -> Path:
@@ -217,8 +223,9 @@ def run_main_job(out: str | Path, cfg: RunConfig = RunConfig()) -> Path:
     for sim in cfg.sim:
         data, bench = out / "data" / sim.name, out / "bench" / sim.name
         _step(f"simulate {sim.name}", timings, simulate, sim, data)
-        run, _ = _step(f"pipeline + bench {sim.name}", timings, pipeline_and_bench, data, bench, bench_cfg)
-        audits[sim.name] = _step(f"audit {sim.name}", timings, audit, data, out / "audit" / sim.name, bench_cfg, run)
+        run, _, lidar = _step(f"pipeline + bench {sim.name}", timings, pipeline_and_bench, data, bench, bench_cfg)
+        audits[sim.name] = _step(f"audit {sim.name}", timings, audit, data, out / "audit" / sim.name, bench_cfg,
+                                 run, lidar)
         domain_records = read_qa_files([bench / name for name in QA_NAMES])
         records += [(sim.name, r) for r in domain_records]
         truth |= truth_for_qa_records(data, VERSION, [dataclasses.asdict(r) for r in domain_records])
