@@ -16,7 +16,9 @@ pcds are shared, the tables have paper scale). Measured in one run on that table
   pipeline      run_pipeline: batches of whole scenes (pipeline_run.BATCH_KEYFRAMES), load_batch (table walk with
                 K camera frames checked against folder listings, pcds read and decoded per batch, poses and
                 calibrations, annotations and their velocities from the index), projection, occlusion filter, boxes
-                and IoU filter, radar/anno/ego labels and the keyframe metadata (CameraFrames, paths, instances)
+                and IoU filter, radar/anno/ego labels and the keyframe metadata as columns (KeyframeMetas)
+  pipeline_read the same run and every keyframe's KeyframeMeta read from it (CameraFrames, paths, instances),
+                as the QA writer reads them
   bench         the whole `star-vlm bench --workers W` command as a subprocess (interpreter, tables, pipeline,
                 QA records, images), at --slice and 2 x --slice keyframes; a line through both gives its fixed
                 cost and its cost per keyframe, and so the estimate for every keyframe of the table set
@@ -27,20 +29,18 @@ goal is >= 19 keyframes/s over the whole command at 34k keyframes (30 minutes). 
 too: CPU time per keyframe / workers is the wall time on free cores (the fixed part, tables and index, runs in one
 process).
 
-Measured 2026-12-15 18:20 UTC on this 2-core machine shared with other sessions (load average 5.5 -> 6.6), the
-2-scene x 8 s urban export (`simradar generate --config configs/sim/urban.yaml --scenes 2 --seconds 8`, lidar off;
-~57 annotations per sample, 32 boxes in view) copied to 34,016 keyframes, --slice 300, --repeats 3: tables 24.6 s,
-annotation index 13.5 s, token -> record dicts 0.4 s; devkit 1,022 us CPU per keyframe, pipeline 313 us: 3.3x CPU
-(goal 20x: NOT met); bench command 28.5 ms CPU per keyframe. An earlier run of the same code at load 3.0: devkit 970
-us, pipeline 261 us, 3.7x. Before this change (nusc.get per record, einsum box corners, every box projected, the
-scene starts reloaded by load_keyframe for their error), the same script right before and after, each version in its
-own process, 300 keyframes, load 4.8 -> 3.5: 2.96x / 2.96x CPU (328 us per keyframe) before, 3.48x / 3.47x (284 us)
-after; devkit 971-991 us. Where the ~250 us go (CPU, 1,600 keyframes, per-step timers): load_batch 76 (Python walk of
-the tables ~30, pcd decode ~20, poses and calibrations ~12, pcd open/read ~6), anno_queries_batch 81 (the IoU
-filter, filters/iou.py, ~32; box corners and projection of the boxes in front of the camera ~30), keyframe metadata
-56 (CameraFrame per temporal frame, KeyframeMeta, paths and instances per keyframe), radar_queries_batch 20,
-concatenation 6. The 20x goal needs ~50 us per keyframe: under one Python object per keyframe and one numpy pass per
-batch, not reached by tuning these steps.
+Measured 2026-12-15 20:28-20:35 UTC on this 2-core machine shared with other sessions (load average 1.8 -> 3.6),
+the 2-scene x 8 s urban export (`simradar generate --config configs/sim/urban.yaml --scenes 2 --seconds 8`; ~57
+annotations per sample, 32 boxes in view) copied to 34,016 keyframes, --slice 300, --repeats 3, the script of HEAD
+5e3c26f and of this change back to back: before, devkit 1,006 us CPU per keyframe, pipeline 280 us, 3.6x; after,
+devkit 1,014 us, pipeline 193 us, 5.3x, pipeline_read 244 us, 4.2x (goal 20x: NOT met, 3.9x short); tables 22.7 /
+24.3 s, annotation index 10.7 / 9.3 s (index-amortised ratio 1.6x / 2.1x), token -> record dicts 0.7 / 0.8 s; bench
+command 23.1 / 22.8 ms CPU per keyframe (two-point fit, noisy at this load). A pair at load 2.0-2.6 (20:17-20:23):
+299 us (3.5x) before, 174 us (5.8x) after without the camera columns. Where the ~195 us go (CPU, 1,600 keyframes,
+timers around each step, load 3.4): load_batch 81 (Python table walk ~38, assembly of poses, calibrations and
+annotation rows 30, pcd decode 13), anno_queries_batch 62 (projection.project_boxes_batch 22, box_corners_m 9,
+query projection ~5, IoU filter 4.6), radar_queries_batch 26 (projection ~9, occlusion filter 9), camera columns
+16.5, concatenation 9; reading a KeyframeMeta costs ~52 us per keyframe. docs/SCALE.md says what 20x needs.
 
     python benchmarks/bench_pipeline.py --dataroot DIR [--version v1.0-sim] [--keyframes 34000] [--slice 400]
         [--workers 2] [--out result.json]
@@ -137,8 +137,12 @@ def main(argv: list[str] | None = None) -> int:
         def pipeline():
             run_pipeline(root, args.version, cfg, nusc=nusc, pairs=pairs, index=index)
 
+        def pipeline_read():  # and every keyframe's KeyframeMeta built, as the QA writer reads them
+            for _ in run_pipeline(root, args.version, cfg, nusc=nusc, pairs=pairs, index=index).keyframes:
+                pass
+
         load_ratio = os.getloadavg()[0]
-        t, cpu = best_of(args.repeats, {"devkit": devkit, "pipeline": pipeline})
+        t, cpu = best_of(args.repeats, {"devkit": devkit, "pipeline": pipeline, "pipeline_read": pipeline_read})
         n_used = len(run_pipeline(root, args.version, cfg, nusc=nusc, pairs=pairs, index=index))
         total = len(nusc.sample)
         del nusc
@@ -159,9 +163,9 @@ def main(argv: list[str] | None = None) -> int:
         "devkit_keyframes_per_s": args.slice / t["devkit"],
         "pipeline_keyframes_per_s": args.slice / t["pipeline"],
         "pipeline_ratio_vs_devkit": t["devkit"] / t["pipeline"], "goal_ratio": 20.0,
-        "cpu_us_per_keyframe": {"devkit": 1e6 * cpu["devkit"] / args.slice,
-                                "pipeline": 1e6 * cpu["pipeline"] / args.slice},
+        "cpu_us_per_keyframe": {name: 1e6 * c / args.slice for name, c in cpu.items()},
         "pipeline_cpu_ratio_vs_devkit": cpu["devkit"] / cpu["pipeline"],
+        "pipeline_read_cpu_ratio_vs_devkit": cpu["devkit"] / cpu["pipeline_read"],
         # the annotation index and the token -> record dicts are pipeline-only work done once per dataroot: their
         # share of every keyframe
         "pipeline_ratio_vs_devkit_index_amortised": t["devkit"] / (t["pipeline"]

@@ -5,12 +5,15 @@ The dataset is processed in batches of whole consecutive scenes (`batch_groups`:
 `BATCH_KEYFRAMES` keyframes): one `load_batch` and one pass of `radar_queries_batch`, `anno_queries_batch` and
 `ego_labels_batch` per batch, and the parts are concatenated. Every step works row by row (a keyframe's numbers
 never depend on the other keyframes of its batch; tests/pipeline checks batches of any size against the batch of
-one), so a run sharded by scene over any number of workers gives the same bytes as one process.
+one), so a run sharded by scene over any number of workers gives the same bytes as one process. The keyframe
+metadata (`KeyframeMetas`: scenes, camera chains, offsets into the batch's token columns) is built as columns; a
+keyframe's `KeyframeMeta` (CameraFrames, file paths, instances) is made when the QA writer or an audit reads it.
 """
 from __future__ import annotations
 
 import dataclasses
 import os
+from collections.abc import Iterator
 from dataclasses import dataclass
 from itertools import chain, groupby
 from pathlib import Path
@@ -50,6 +53,96 @@ class KeyframeMeta:
 
 
 @dataclass(frozen=True)
+class CameraColumns:
+    """Camera sample_data as columns: `loader.camera_frame` of each of F frames the batch loader has already
+    checked (files, sizes, intrinsics), poses and calibrations converted in one vectorised pass."""
+
+    tokens: tuple[str, ...]  # (F,)
+    paths: tuple[str, ...]  # (F,) absolute jpg paths
+    timestamp_us: np.ndarray  # (F,) int64
+    size_px: np.ndarray  # (F, 2) int64 width, height
+    intrinsic: np.ndarray  # (F, 3, 3) pixels
+    ego_from_camera: np.ndarray  # (F, 4, 4)
+    global_from_ego: np.ndarray  # (F, 4, 4)
+
+    @staticmethod
+    def of(nusc: NuScenes, tokens: list[str]) -> "CameraColumns":
+        sd_of = token_records(nusc, "sample_data")
+        sds = list(map(sd_of.__getitem__, tokens))
+        pose_of, calib_of = token_records(nusc, "ego_pose"), token_records(nusc, "calibrated_sensor")
+        poses = [pose_of[sd["ego_pose_token"]] for sd in sds]
+        calibs = [calib_of[sd["calibrated_sensor_token"]] for sd in sds]
+        prefix = os.path.join(nusc.dataroot, "")  # prefix + a (relative) table file name = os.path.join(root, name)
+        return CameraColumns(
+            tuple(tokens), tuple(prefix + sd["filename"] for sd in sds),
+            np.array([sd["timestamp"] for sd in sds], dtype=np.int64).reshape(-1),
+            np.array([(sd["width"], sd["height"]) for sd in sds], dtype=np.int64).reshape(-1, 2),
+            np.array([c["camera_intrinsic"] for c in calibs], dtype=float).reshape(-1, 3, 3),
+            transform_matrices(np.array([c["translation"] for c in calibs], dtype=float).reshape(-1, 3),
+                               np.array([c["rotation"] for c in calibs], dtype=float).reshape(-1, 4)),
+            transform_matrices(np.array([p["translation"] for p in poses], dtype=float).reshape(-1, 3),
+                               np.array([p["rotation"] for p in poses], dtype=float).reshape(-1, 4)))
+
+    def frame(self, f: int) -> CameraFrame:
+        return CameraFrame(self.tokens[f], self.paths[f], int(self.timestamp_us[f]), int(self.size_px[f, 0]),
+                           int(self.size_px[f, 1]), self.intrinsic[f], self.ego_from_camera[f], self.global_from_ego[f])
+
+
+@dataclass(frozen=True)
+class KeyframeMetas:
+    """The KeyframeMeta of every keyframe of a run as columns beside its batch: `metas[b]` (and iteration) builds
+    keyframe b's KeyframeMeta when it is read, so the pipeline itself makes no Python object per keyframe."""
+
+    batch: KeyframeBatch  # (B keyframes): sample, sweep and annotation tokens
+    scenes: tuple[dict, ...]  # (B,) scene record of each keyframe
+    frame_count: int  # K temporal frames per keyframe
+    cameras: CameraColumns  # (B * K,) keyframe b's frames are rows b * K ... b * K + K - 1, oldest first
+    sweep_offsets: np.ndarray  # (B + 1,) sweeps of keyframe b: batch.sweep_tokens[sweep_offsets[b]:sweep_offsets[b + 1]]
+    ann_offsets: np.ndarray  # (B + 1,) its annotation rows, likewise in batch.ann_tokens
+    prefix: str  # os.path.join(dataroot, ""), for the sweep paths
+    sample_data: dict[str, dict]  # tables.token_records (shared, not copied)
+    annotation_row: dict[str, int]  # sample_annotation token -> AnnotationIndex row (shared)
+    instance_tokens: list[str]  # by AnnotationIndex row (shared)
+
+    @staticmethod
+    def of(batch: KeyframeBatch, scenes: tuple[dict, ...], frame_count: int, cameras: CameraColumns,
+           prefix: str, sample_data: dict[str, dict], annotation_row: dict[str, int],
+           instance_tokens: list[str]) -> "KeyframeMetas":
+        bounds = np.arange(len(batch) + 1)
+        return KeyframeMetas(batch, scenes, frame_count, cameras, np.searchsorted(batch.sweep_keyframe, bounds),
+                             np.searchsorted(batch.ann_keyframe, bounds), prefix, sample_data, annotation_row,
+                             instance_tokens)
+
+    def __len__(self) -> int:
+        return len(self.scenes)
+
+    def __getitem__(self, b: int) -> KeyframeMeta:
+        b = range(len(self))[b]  # IndexError past the end (iteration), negative b from the end
+        batch, scene = self.batch, self.scenes[b]
+        s = slice(int(self.sweep_offsets[b]), int(self.sweep_offsets[b + 1]))
+        a = slice(int(self.ann_offsets[b]), int(self.ann_offsets[b + 1]))
+        frames = tuple(map(self.cameras.frame, range(b * self.frame_count, (b + 1) * self.frame_count)))
+        sweep_tokens = batch.sweep_tokens[s]
+        return KeyframeMeta(scene["token"], scene["name"], batch.sample_tokens[b], frames[-1], frames, sweep_tokens,
+                            tuple(self.prefix + self.sample_data[x]["filename"] for x in sweep_tokens),
+                            tuple(map(self.instance_tokens.__getitem__,
+                                      map(self.annotation_row.__getitem__, batch.ann_tokens[a]))))
+
+    def __iter__(self) -> Iterator[KeyframeMeta]:
+        return map(self.__getitem__, range(len(self)))
+
+
+def keyframe_metas(nusc: NuScenes, index: AnnotationIndex, batch: KeyframeBatch, scenes: tuple[dict, ...],
+                   chains: list[tuple[str, ...]], k: int) -> KeyframeMetas:
+    """The KeyframeMetas of a batch: chains (B,) of K camera tokens each, oldest first, as camera columns."""
+    tokens = list(chain.from_iterable(chains))
+    if len(tokens) != k * len(chains):
+        raise ValueError(f"every keyframe needs {k} camera frames, got chains of {sorted(set(map(len, chains)))}")
+    return KeyframeMetas.of(batch, scenes, k, CameraColumns.of(nusc, tokens), os.path.join(nusc.dataroot, ""),
+                            token_records(nusc, "sample_data"), index.row, index.instance_tokens)
+
+
+@dataclass(frozen=True)
 class PipelineRun:
     """Every usable keyframe of a dataroot through the pipeline, and the samples it skipped (with the file)."""
 
@@ -60,7 +153,7 @@ class PipelineRun:
     radar: RadarQueriesBatch
     anno: AnnoQueriesBatch
     ego_speed_mps: np.ndarray  # (B,) NaN where the sample has no ego poses to difference
-    keyframes: tuple[KeyframeMeta, ...]  # (B,)
+    keyframes: KeyframeMetas  # (B,) read as KeyframeMeta
     skipped: tuple[SkippedSample, ...]  # in sample order
 
     def __len__(self) -> int:
@@ -108,7 +201,7 @@ def run_pipeline(dataroot: str | Path, version: str, cfg: BenchConfig = BenchCon
     lidar = LidarSource(nusc) if lidar is None else lidar
     parts = [_batch_run(nusc, group, cfg, index, files, str(dataroot), version, lidar)
              for group in batch_groups(pairs, batch_keyframes)]
-    return concat_runs(parts, str(dataroot), version, cfg)
+    return concat_runs(parts or [_empty_run(nusc, index, cfg, str(dataroot), version)], str(dataroot), version, cfg)
 
 
 def _batch_run(nusc: NuScenes, pairs: list, cfg: BenchConfig, index: AnnotationIndex, files: Files, dataroot: str,
@@ -116,51 +209,13 @@ def _batch_run(nusc: NuScenes, pairs: list, cfg: BenchConfig, index: AnnotationI
     walked = Walked()
     batch, skipped = load_batch(nusc, pairs, cfg, index, files, walked)
     radar, anno = radar_queries_batch(batch, cfg, lidar), anno_queries_batch(batch, cfg)
-    chains = [walked.chains.get(t) or temporal_tokens(nusc, t, cfg.frames.count, cfg.frames.stride,
-                                                      cfg.frames.at_scene_start)
+    chains = [walked.chains.get(t) or tuple(temporal_tokens(nusc, t, cfg.frames.count, cfg.frames.stride,
+                                                            cfg.frames.at_scene_start))
               for t in batch.camera_tokens]  # the reference loader's keyframes (perturbations) are walked here
-    return PipelineRun(dataroot, version, cfg, batch, radar, anno, ego_labels_batch(batch),
-                       _keyframe_metas(nusc, pairs, batch, chains, anno.offsets, index), tuple(skipped))
-
-
-def _keyframe_metas(nusc: NuScenes, pairs: list, batch: KeyframeBatch, chains: list, ann_offsets: np.ndarray,
-                    index: AnnotationIndex) -> tuple[KeyframeMeta, ...]:
-    """The KeyframeMeta of every keyframe of a batch: file names and instances looked up once per row of the batch
-    (dict look-ups, tables.token_records), then sliced per keyframe."""
-    sd_of = token_records(nusc, "sample_data")
     scene_of = {s["token"]: sc for sc, s in pairs}
-    frames = _camera_frames(nusc, sorted({t for chain in chains for t in chain}), sd_of)
-    prefix = os.path.join(nusc.dataroot, "")  # prefix + a (relative) table file name = os.path.join(root, name)
-    sweep_paths = tuple(prefix + sd_of[t]["filename"] for t in batch.sweep_tokens)
-    instances = tuple(map(index.instance_tokens.__getitem__, map(index.row.__getitem__, batch.ann_tokens)))
-    sweep_bounds = np.searchsorted(batch.sweep_keyframe, np.arange(len(batch) + 1)).tolist()
-    ann_bounds = ann_offsets.tolist()
-    metas = []
-    for b, (sample_token, cam_token) in enumerate(zip(batch.sample_tokens, batch.camera_tokens)):
-        scene = scene_of[sample_token]
-        s0, s1, a0, a1 = sweep_bounds[b], sweep_bounds[b + 1], ann_bounds[b], ann_bounds[b + 1]
-        metas.append(KeyframeMeta(scene["token"], scene["name"], sample_token, frames[cam_token],
-                                  tuple(map(frames.__getitem__, chains[b])), batch.sweep_tokens[s0:s1],
-                                  sweep_paths[s0:s1], instances[a0:a1]))
-    return tuple(metas)
-
-
-def _camera_frames(nusc: NuScenes, tokens: list[str], sd_of: dict[str, dict]) -> dict[str, CameraFrame]:
-    """`loader.camera_frame` of camera sample_data the batch loader has already checked (files, sizes, intrinsics),
-    with every pose and calibration converted in one vectorised pass (one intrinsic array per calibration)."""
-    sds = list(map(sd_of.__getitem__, tokens))
-    pose_of, calib_of = token_records(nusc, "ego_pose"), token_records(nusc, "calibrated_sensor")
-    poses = [pose_of[sd["ego_pose_token"]] for sd in sds]
-    calibs = [calib_of[sd["calibrated_sensor_token"]] for sd in sds]
-    global_from_ego = transform_matrices(np.array([p["translation"] for p in poses], dtype=float).reshape(-1, 3),
-                                         np.array([p["rotation"] for p in poses], dtype=float).reshape(-1, 4))
-    ego_from_camera = transform_matrices(np.array([c["translation"] for c in calibs], dtype=float).reshape(-1, 3),
-                                         np.array([c["rotation"] for c in calibs], dtype=float).reshape(-1, 4))
-    intrinsic = {c["token"]: np.asarray(c["camera_intrinsic"], dtype=float) for c in calibs}
-    prefix = os.path.join(nusc.dataroot, "")
-    return {t: CameraFrame(t, prefix + sd["filename"], int(sd["timestamp"]), int(sd["width"]),
-                           int(sd["height"]), intrinsic[c["token"]], ego_from_camera[i], global_from_ego[i])
-            for i, (t, sd, c) in enumerate(zip(tokens, sds, calibs))}
+    metas = keyframe_metas(nusc, index, batch, tuple(map(scene_of.__getitem__, batch.sample_tokens)), chains,
+                           cfg.frames.count)
+    return PipelineRun(dataroot, version, cfg, batch, radar, anno, ego_labels_batch(batch), metas, tuple(skipped))
 
 
 def _offsets(parts: list[np.ndarray]) -> np.ndarray:
@@ -189,9 +244,7 @@ def _concat(parts: list, shift: dict[str, list[int]]):
 
 
 def concat_runs(parts: list[PipelineRun], dataroot: str, version: str, cfg: BenchConfig) -> PipelineRun:
-    """One PipelineRun of consecutive parts (keyframes, sweeps, points and annotations renumbered)."""
-    if not parts:
-        parts = [_scene_run_empty(cfg, dataroot, version)]
+    """One PipelineRun of consecutive parts (at least one; keyframes, sweeps, points and annotations renumbered)."""
     if len(parts) == 1:
         return parts[0]
     b0 = np.cumsum([0] + [len(p.batch) for p in parts[:-1]]).tolist()
@@ -204,13 +257,15 @@ def concat_runs(parts: list[PipelineRun], dataroot: str, version: str, cfg: Benc
     anno = AnnoQueriesBatch(
         np.concatenate([p.anno.keyframe + b for p, b in zip(parts, b0)]),
         _concat([p.anno.queries for p in parts], {}), _offsets([p.anno.offsets for p in parts]))
-    return PipelineRun(dataroot, version, cfg, batch, radar, anno,
-                       np.concatenate([p.ego_speed_mps for p in parts]),
-                       tuple(chain.from_iterable(p.keyframes for p in parts)),
-                       tuple(s for p in parts for s in p.skipped))
+    first = parts[0].keyframes
+    metas = KeyframeMetas.of(batch, tuple(chain.from_iterable(p.keyframes.scenes for p in parts)), first.frame_count,
+                             _concat([p.keyframes.cameras for p in parts], {}), first.prefix, first.sample_data,
+                             first.annotation_row, first.instance_tokens)
+    return PipelineRun(dataroot, version, cfg, batch, radar, anno, np.concatenate([p.ego_speed_mps for p in parts]),
+                       metas, tuple(s for p in parts for s in p.skipped))
 
 
-def _scene_run_empty(cfg: BenchConfig, dataroot: str, version: str) -> PipelineRun:
+def _empty_run(nusc: NuScenes, index: AnnotationIndex, cfg: BenchConfig, dataroot: str, version: str) -> PipelineRun:
     batch = batch_from_records([])
     return PipelineRun(dataroot, version, cfg, batch, radar_queries_batch(batch, cfg), anno_queries_batch(batch, cfg),
-                       np.zeros(0), (), ())
+                       np.zeros(0), keyframe_metas(nusc, index, batch, (), [], cfg.frames.count), ())

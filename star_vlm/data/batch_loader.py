@@ -52,7 +52,7 @@ class AnnotationIndex:
     by_sample: np.ndarray  # (T,) int64 rows ordered by sample, then by token (the reference loader's order)
     center_global_m: np.ndarray  # (T, 3)
     size_wlh_m: np.ndarray  # (T, 3)
-    rotation_global: np.ndarray  # (T, 3, 3)
+    rotation_wxyz: np.ndarray  # (T, 4) box -> global quaternions (tables.rotation_matrices of a batch's rows)
     velocity_global_mps: np.ndarray  # (T, 3) = nusc.box_velocity of every row
     attribute_motion: np.ndarray  # (T,) int8
 
@@ -107,14 +107,17 @@ def annotation_index(nusc: NuScenes) -> AnnotationIndex:
     except KeyError as exc:
         raise StarVLMError(f"{nusc.dataroot}/{nusc.version}/attribute.json: no record with token {exc} (referred "
                            f"to by a sample_annotation)") from None
-    by_token = np.array(sorted(range(len(tokens)), key=tokens.__getitem__), dtype=np.int64)
-    by_sample = by_token[np.argsort(owner[by_token], kind="stable")]  # by sample, by token within one
+    sample_start = np.concatenate([[0], np.cumsum(np.bincount(owner, minlength=len(sample_row)))]).astype(np.int64)
+    by_owner = np.argsort(owner, kind="stable").tolist()  # by sample; sorted by token within each one below
+    by_sample = np.fromiter(itertools.chain.from_iterable(
+        sorted(by_owner[a:b], key=tokens.__getitem__) for a, b in zip(sample_start[:-1].tolist(),
+                                                                        sample_start[1:].tolist())),
+        dtype=np.int64, count=len(tokens))
     index = AnnotationIndex(
         row=row, tokens=tokens, instance_tokens=list(map(operator.itemgetter("instance_token"), rows)),
         categories=list(map(operator.itemgetter("category_name"), rows)), sample_row=sample_row,
-        sample_start=np.concatenate([[0], np.cumsum(np.bincount(owner, minlength=len(sample_row)))]).astype(np.int64),
-        by_sample=by_sample, center_global_m=center,
-        size_wlh_m=_floats(rows, "size", 3), rotation_global=rotation_matrices(_floats(rows, "rotation", 4)),
+        sample_start=sample_start, by_sample=by_sample, center_global_m=center,
+        size_wlh_m=_floats(rows, "size", 3), rotation_wxyz=_floats(rows, "rotation", 4),
         velocity_global_mps=velocity, attribute_motion=np.array([code_of[k] for k in keys], dtype=np.int8),
     )
     gc.freeze()  # per-dataroot state, like the tables (tables.open_nuscenes): full collections skip it
@@ -373,7 +376,7 @@ def _decode(blobs: list, radar_filter: str) -> tuple[tuple[np.ndarray, np.ndarra
     Bad: a non-finite value in a cloud that is not an empty sweep (NaN first point, the nuScenes marker)."""
     widths = np.array([layout[1] for _, layout in blobs], dtype=np.int64)
     empty = np.zeros(len(blobs), dtype=bool)
-    points = np.empty((int(widths.sum()), len(RADAR_COLUMNS)))
+    columns = np.empty((len(RADAR_COLUMNS), int(widths.sum())))  # field by field: each copy a contiguous row
     starts = np.concatenate([[0], np.cumsum(widths)])
     layouts = [layout for _, layout in blobs]
     groups = [[s for s, layout in enumerate(layouts) if layout[0] == d] for d in {layout[0] for layout in layouts}]
@@ -381,16 +384,16 @@ def _decode(blobs: list, radar_filter: str) -> tuple[tuple[np.ndarray, np.ndarra
         dtype = layouts[members[0]][0]
         joined = b"".join(blobs[s][0][layouts[s][2]:layouts[s][2] + layouts[s][1] * dtype.itemsize] for s in members)
         rec = np.frombuffer(joined, dtype=dtype)
-        target = points if len(groups) == 1 else np.empty((len(rec), len(RADAR_COLUMNS)))
+        rows = slice(None) if len(groups) == 1 else np.concatenate([np.arange(starts[s], starts[s + 1])
+                                                                    for s in members])
         for c, name in enumerate(RADAR_COLUMNS):
-            target[:, c] = rec[name]
-        if len(groups) > 1:
-            points[np.concatenate([np.arange(starts[s], starts[s + 1]) for s in members])] = target
+            columns[c, rows] = rec[name]
+    points = columns.T  # (P, 18)
     first = points[starts[:-1][widths > 0]]
     empty[widths > 0] = np.isnan(first).any(axis=1)  # the nuScenes empty-sweep marker
     sweep = np.repeat(np.arange(len(blobs)), widths)
     pcd_row = np.arange(len(points)) - starts[sweep]
-    bad = np.unique(sweep[~np.isfinite(points).all(axis=1) & ~empty[sweep]])
+    bad = np.unique(sweep[~np.isfinite(columns).all(axis=0) & ~empty[sweep]])
     invalid_ok, dyn_ok, ambig_ok = RADAR_FILTERS[radar_filter]
     keep = (~empty[sweep] & np.isin(points[:, COL["invalid_state"]], invalid_ok)
             & np.isin(points[:, COL["dyn_prop"]], dyn_ok) & np.isin(points[:, COL["ambig_state"]], ambig_ok))
@@ -458,6 +461,6 @@ def _assemble(nusc, kf, sweeps, decoded, anns, index, pose_list, calib_list) -> 
         ann_tokens=tuple(map(index.tokens.__getitem__, rows.tolist())),
         ann_keyframe=ann_keyframe,
         ann_center_global_m=index.center_global_m[rows], ann_size_wlh_m=index.size_wlh_m[rows],
-        ann_rotation_global=index.rotation_global[rows], ann_velocity_global_mps=index.velocity_global_mps[rows],
+        ann_rotation_global=rotation_matrices(index.rotation_wxyz[rows]), ann_velocity_global_mps=index.velocity_global_mps[rows],
         ann_attribute_motion=index.attribute_motion[rows],
     )

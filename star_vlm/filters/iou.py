@@ -1,6 +1,8 @@
-"""The paper's IoU filter on projected annotation boxes (STAR-Bench-anno), per keyframe and batched."""
+"""The paper's IoU filter on projected annotation boxes (STAR-Bench-anno): per keyframe in numpy (the reference)
+and batched, compiled with numba (tests/pipeline checks both give the same verdicts)."""
 from __future__ import annotations
 
+import numba
 import numpy as np
 
 
@@ -32,44 +34,40 @@ def iou_keep_mask(boxes_xyxy: np.ndarray, distance_m: np.ndarray, iou_threshold:
     return keep
 
 
+@numba.njit(cache=True)
+def _greedy_groups(boxes_xyxy: np.ndarray, starts: np.ndarray, threshold: float) -> np.ndarray:
+    """The greedy rule of `iou_keep_mask` over boxes sorted by group, then near to far; group g is rows
+    starts[g]:starts[g + 1]. Same IoU arithmetic as `box_iou` (no fast-math), so the same verdicts."""
+    kept = np.zeros(len(boxes_xyxy), dtype=np.bool_)
+    for g in range(len(starts) - 1):
+        for i in range(starts[g], starts[g + 1]):
+            ax0, ay0, ax1, ay1 = boxes_xyxy[i, 0], boxes_xyxy[i, 1], boxes_xyxy[i, 2], boxes_xyxy[i, 3]
+            area_i = (ax1 - ax0) * (ay1 - ay0)
+            keep = True
+            for j in range(starts[g], i):  # nearer boxes of the same group
+                if not kept[j]:
+                    continue
+                w = min(ax1, boxes_xyxy[j, 2]) - max(ax0, boxes_xyxy[j, 0])
+                h = min(ay1, boxes_xyxy[j, 3]) - max(ay0, boxes_xyxy[j, 1])
+                inter = max(w, 0.0) * max(h, 0.0)
+                union = area_i + (boxes_xyxy[j, 2] - boxes_xyxy[j, 0]) * (boxes_xyxy[j, 3] - boxes_xyxy[j, 1]) - inter
+                if (inter / union if union > 0 else 0.0) > threshold:
+                    keep = False
+                    break
+            kept[i] = keep
+    return kept
+
+
 def iou_keep_mask_batch(boxes_xyxy: np.ndarray, distance_m: np.ndarray, group: np.ndarray,
                         iou_threshold: float = 0.3) -> np.ndarray:
-    """`iou_keep_mask` of many keyframes at once: (M,) bool, group (M,) the keyframe of each box.
-
-    The greedy rule (kept iff no nearer kept box of its keyframe overlaps it by more than the threshold) is solved as
-    a fixed point on padded (G, K, K) overlap matrices; its dependencies point only to nearer boxes, so iteration t
-    settles rank t and the loop ends after at most K + 1 passes (usually 2-3).
-    """
-    m = len(distance_m)
-    keep = np.zeros(m, dtype=bool)
-    if m == 0:
+    """`iou_keep_mask` of many keyframes at once: (M,) bool, group (M,) the keyframe of each box; one compiled
+    pass over the boxes sorted by keyframe, then near to far (stable, as the per-keyframe argsort)."""
+    keep = np.zeros(len(distance_m), dtype=bool)
+    if not len(distance_m):
         return keep
-    order = np.lexsort((distance_m, group))  # by keyframe, then near to far (stable, as the per-keyframe argsort)
+    order = np.lexsort((distance_m, group))
     g = group[order]
-    starts = np.flatnonzero(np.r_[True, g[1:] != g[:-1]])
-    counts = np.diff(np.r_[starts, m])
-    rank = np.arange(m) - np.repeat(starts, counts)
-    slot = np.repeat(np.arange(len(starts)), counts)
-    padded = np.zeros((len(starts), counts.max(), 4))
-    padded[slot, rank] = boxes_xyxy[order]
-    present = np.zeros(padded.shape[:2], dtype=bool)
-    present[slot, rank] = True
-    x0 = np.maximum(padded[:, :, None, 0], padded[:, None, :, 0])
-    y0 = np.maximum(padded[:, :, None, 1], padded[:, None, :, 1])
-    x1 = np.minimum(padded[:, :, None, 2], padded[:, None, :, 2])
-    y1 = np.minimum(padded[:, :, None, 3], padded[:, None, :, 3])
-    inter = np.clip(x1 - x0, 0, None) * np.clip(y1 - y0, 0, None)
-    area = (padded[..., 2] - padded[..., 0]) * (padded[..., 3] - padded[..., 1])
-    union = area[:, :, None] + area[:, None, :] - inter
-    iou = np.divide(inter, union, out=np.zeros_like(inter), where=union > 0)
-    k = padded.shape[1]
-    nearer = np.tril(np.ones((k, k), dtype=bool), -1)  # [i, j]: j is nearer than i
-    suppresses = (iou > iou_threshold) & nearer & present[:, None, :] & present[:, :, None]
-    kept = present.copy()
-    for _ in range(k + 1):
-        new = present & ~np.any(suppresses & kept[:, None, :], axis=2)
-        if np.array_equal(new, kept):
-            break
-        kept = new
-    keep[order] = kept[slot, rank]
+    starts = np.flatnonzero(np.r_[True, g[1:] != g[:-1], True])
+    keep[order] = _greedy_groups(np.ascontiguousarray(boxes_xyxy[order], dtype=np.float64), starts,
+                                 float(iou_threshold))
     return keep

@@ -19,7 +19,7 @@ from star_vlm.data.loader import (
     ordered_samples,
 )
 from star_vlm.data.tables import rotation_matrices
-from star_vlm.filters import iou_keep_mask_batch, occlusion_keep_mask_batch
+from star_vlm.filters import iou_keep_mask, iou_keep_mask_batch, occlusion_keep_mask_batch
 from star_vlm.pipeline import (
     anno_queries,
     anno_queries_batch,
@@ -132,6 +132,24 @@ def test_iou_batch_greedy_chain_and_keyframes_apart():
     group = np.array([0, 0, 0, 1])
     assert iou_keep_mask_batch(boxes, distance, group, 0.3).tolist() == [True, True, False, True]
     assert iou_keep_mask_batch(boxes, distance, np.zeros(4, int), 0.3).tolist() == [True, True, False, False]
+
+
+def test_iou_batch_compiled_equals_per_keyframe_reference():
+    # random crowded keyframes with distance ties and zero-area boxes: the compiled batch gives the numpy
+    # reference's verdicts keyframe by keyframe, at thresholds that bite and at a negative one (keeps only the first)
+    rng = np.random.default_rng(7)
+    m = 600
+    x0, y0 = rng.uniform(0, 200, m), rng.uniform(0, 100, m)
+    boxes = np.stack([x0, y0, x0 + rng.uniform(0, 60, m), y0 + rng.choice([0.0, 10.0, 40.0], m)], axis=1)
+    distance = rng.integers(1, 30, m).astype(float)
+    group = np.sort(rng.integers(0, 25, m))
+    kept = {}
+    for threshold in (0.0, 0.3, 0.7, -1.0):
+        kept[threshold] = iou_keep_mask_batch(boxes, distance, group, threshold)
+        for g in np.unique(group):
+            sel = group == g
+            assert kept[threshold][sel].tolist() == iou_keep_mask(boxes[sel], distance[sel], threshold).tolist()
+    assert 25 < kept[0.3].sum() < m  # the filter drops some boxes and keeps more than one per keyframe
 
 
 def test_batch_of_nothing_is_empty(tiny_root):
