@@ -1,7 +1,7 @@
 # The CPU default: a tiny randomly initialised Qwen3-VL (real architecture, ~1.5 M parameters) trained from scratch
 # on STAR-Bench radar, anno and ego records, jointly on motion, radial velocity and ego velocity, with the input
 # options of docs/TRAINING.md (cached patches, 64 px marker crops, the 2 frames stacked in one temporal patch).
-# 2,000 steps: the step budget fills the main job's 15 min on 2 idle cores (700 steps trained in 3.3 min there).
+# 2,000 steps: the step budget fills the main job's 15 min on 2 idle cores (2,000 steps trained in 12.6 min there).
 # `star-vlm train --config configs/train/tiny_cpu.yaml --qa BENCH/qa_radar.jsonl --qa BENCH/qa_anno.jsonl
 #  --qa BENCH/qa_ego.jsonl --out OUT`
 seed: 0
