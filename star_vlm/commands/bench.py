@@ -33,8 +33,26 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "star-vlm; without it the arrow is drawn when star-vlm reads a record)")
 
 
-def _print_warning(message, category, filename, lineno, file=None, line=None) -> None:
-    print(f"star-vlm bench: warning: {message}", file=sys.stderr)
+SKIPS_PRINTED = 10  # skipped-sample warnings printed one by one; the rest are counted (all in bench_summary.json)
+
+
+class WarningPrinter:
+    """`warnings.showwarning` for the command: one line per warning, at most SKIPS_PRINTED skipped samples (real
+    nuScenes skips the first keyframes of every scene, ~1,700 lines on trainval), then one line saying so."""
+
+    def __init__(self) -> None:
+        self.skips = 0
+
+    def __call__(self, message, category, filename, lineno, file=None, line=None) -> None:
+        if issubclass(category, SkippedSampleWarning):
+            self.skips += 1
+            if self.skips > SKIPS_PRINTED + 1:
+                return
+            if self.skips == SKIPS_PRINTED + 1:
+                print(f"star-vlm bench: warning: more samples skipped; not printed, all listed in {SUMMARY_FILE}",
+                      file=sys.stderr)
+                return
+        print(f"star-vlm bench: warning: {message}", file=sys.stderr)
 
 
 def summary_line(summary: dict, out: str) -> str:
@@ -53,7 +71,7 @@ def main(args: argparse.Namespace) -> int:
     cfg = load_bench_config(args.config, args.set)
     with warnings.catch_warnings():
         warnings.simplefilter("always", SkippedSampleWarning)
-        warnings.showwarning = _print_warning
+        warnings.showwarning = WarningPrinter()
         summary = build_bench(args.dataroot, args.version, args.out, cfg, overwrite=args.overwrite,
                               limit=args.limit, progress=not args.no_progress, workers=args.workers,
                               ray_address=args.ray, materialize=args.materialize)

@@ -143,6 +143,19 @@ def test_bad_config_file_is_one_line_naming_the_file(tiny_root, tmp_path, capsys
     assert not (tmp_path / "o").exists()
 
 
+def test_bench_prints_the_first_skipped_samples_then_one_line(capsys):
+    from star_vlm.commands.bench import SKIPS_PRINTED, WarningPrinter
+
+    show = WarningPrinter()
+    for k in range(SKIPS_PRINTED + 5):
+        show(f"sample s{k} skipped: f{k}.pcd: truncated", SkippedSampleWarning, "x.py", 1)
+    show("something else", UserWarning, "x.py", 1)
+    err = capsys.readouterr().err.strip().splitlines()
+    assert [f"sample s{k} skipped" in line for k, line in enumerate(err[:SKIPS_PRINTED])] == [True] * SKIPS_PRINTED
+    assert "more samples skipped" in err[SKIPS_PRINTED] and "bench_summary.json" in err[SKIPS_PRINTED]
+    assert err[SKIPS_PRINTED + 1:] == ["star-vlm bench: warning: something else"]  # other warnings still print
+
+
 @pytest.mark.parametrize("how", ["corrupt_image", "truncated_pcd", "missing_image"])
 def test_skipped_sample_names_its_file_in_warning_summary_and_last_line(tiny_copy, tmp_path, capsys, how):
     tables = {r["token"]: r for r in json.loads((tiny_copy / tinyroot.VERSION / "sample_data.json").read_text())}
