@@ -461,6 +461,7 @@ def _assemble(nusc, kf, sweeps, decoded, anns, index, pose_list, calib_list) -> 
         ann_tokens=tuple(map(index.tokens.__getitem__, rows.tolist())),
         ann_keyframe=ann_keyframe,
         ann_center_global_m=index.center_global_m[rows], ann_size_wlh_m=index.size_wlh_m[rows],
-        ann_rotation_global=rotation_matrices(index.rotation_wxyz[rows]), ann_velocity_global_mps=index.velocity_global_mps[rows],
+        ann_rotation_global=rotation_matrices(index.rotation_wxyz[rows]),
+        ann_velocity_global_mps=index.velocity_global_mps[rows],
         ann_attribute_motion=index.attribute_motion[rows],
     )

@@ -30,16 +30,23 @@ def slab_interval(origin: np.ndarray, direction: np.ndarray, half: np.ndarray) -
     return t_in, t_out
 
 
+def bearing_cone_hits(point_bearing_rad: np.ndarray, centre_bearing_rad: np.ndarray, centre_distance_m: np.ndarray,
+                      radius_m: np.ndarray, point: np.ndarray, box: np.ndarray) -> np.ndarray:
+    """(Q,) bool per (point, box) pair, True wherever a ray from the origin at the point's bearing (N,) can come
+    within radius_m (A,) of the box centre (bearing, distance (A,)): the bearings differ by at most
+    asin(radius / distance) (any bearing when the origin is inside the circle), plus BEARING_SPARE_RAD."""
+    spread = np.where(centre_distance_m > radius_m,
+                      np.arcsin(np.minimum(radius_m / np.maximum(centre_distance_m, 1e-300), 1.0)), np.pi)
+    gap = np.abs(point_bearing_rad[point] - centre_bearing_rad[box])
+    return np.minimum(gap, 2 * np.pi - gap) <= spread[box] + BEARING_SPARE_RAD
+
+
 def _bearing_may_meet(target: np.ndarray, centre: np.ndarray, reach: np.ndarray, point: np.ndarray,
                       box: np.ndarray) -> np.ndarray:
     """(Q,) bool per (point, box) pair, True wherever `_sphere_meets_ray` can be: seen from above (camera x-z
-    plane), a ray within the sphere's radius of its centre has a bearing within asin(radius / distance) of the
-    centre's (any bearing when the camera is inside that circle). Costs three gathers per pair."""
-    bearing = np.arctan2(target[:, 0], target[:, 2])  # per point
-    distance = np.hypot(centre[:, 0], centre[:, 2])
-    spread = np.where(distance > reach, np.arcsin(np.minimum(reach / np.maximum(distance, 1e-300), 1.0)), np.pi)
-    gap = np.abs(bearing[point] - np.arctan2(centre[:, 0], centre[:, 2])[box])
-    return np.minimum(gap, 2 * np.pi - gap) <= spread[box] + BEARING_SPARE_RAD
+    plane), a ray within the sphere's radius of its centre lies in the centre's bearing cone."""
+    return bearing_cone_hits(np.arctan2(target[:, 0], target[:, 2]), np.arctan2(centre[:, 0], centre[:, 2]),
+                             np.hypot(centre[:, 0], centre[:, 2]), reach, point, box)
 
 
 def _sphere_meets_ray(target: np.ndarray, centre: np.ndarray, reach: np.ndarray, point: np.ndarray,

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from star_vlm.filters.boxes import BEARING_SPARE_RAD, slab_interval
+from star_vlm.filters.boxes import bearing_cone_hits, slab_interval
 from star_vlm.filters.doppler import on_box_pairs
 from star_vlm.filters.inputs import FilterInputs
 
@@ -72,11 +72,9 @@ def bearing_may_cross(inputs: FilterInputs, point: np.ndarray, box: np.ndarray, 
     camera_xy = batch.camera_position_global_m[:, :2]
     ray = inputs.global_xyz_m[:, :2] - camera_xy[inputs.keyframe]
     to_box = batch.ann_center_global_m[:, :2] - camera_xy[batch.ann_keyframe]
-    distance = np.hypot(to_box[:, 0], to_box[:, 1])
     radius = np.hypot(batch.ann_size_wlh_m[:, 0] / 2 + grow_m, batch.ann_size_wlh_m[:, 1] / 2 + grow_m)
-    spread = np.where(distance > radius, np.arcsin(np.minimum(radius / np.maximum(distance, 1e-300), 1.0)), np.pi)
-    gap = np.abs(np.arctan2(ray[:, 1], ray[:, 0])[point] - np.arctan2(to_box[:, 1], to_box[:, 0])[box])
-    return np.minimum(gap, 2 * np.pi - gap) <= spread[box] + BEARING_SPARE_RAD
+    return bearing_cone_hits(np.arctan2(ray[:, 1], ray[:, 0]), np.arctan2(to_box[:, 1], to_box[:, 0]),
+                             np.hypot(to_box[:, 0], to_box[:, 1]), radius, point, box)
 
 
 def _bins_per_keyframe(bearing_bin_deg: float) -> int:
