@@ -72,8 +72,13 @@ radar:
   face_aspect_exponent: 2.5
   corner_gain_db: 3.0
   scatterer_height_fraction: [0.2, 0.6]
+  # Under-body returns: an effective model (30 % of the hidden points, 8 dB weaker). The physical road-bounce path
+  # (underbody_path: ground_bounce, probability 1, loss 0) moves every raw statistic away from the real sweeps:
+  # the real sensor has far returns the box world closes (docs/SIM_TO_REAL.md).
   underbody_probability: 0.3
   underbody_loss_db: 8.0
+  underbody_path: fixed
+  underbody_floor_reflection: 0.5  # |rho| of a vehicle floor (rough metal), used by underbody_path: ground_bounce
   vehicle_ground_clearance_m: 0.2  # passenger cars 0.15-0.2 m: kerb edges are seen under parked cars
   range_noise_m: 0.1
   azimuth_noise_deg: 0.3

@@ -92,8 +92,15 @@ class RadarConfig(StrictModel):
     scatterer_height_fraction: tuple[Probability, Probability] = (0.2, 0.6)  # z range of points, fraction of height
 
     # Occlusion and under-body returns.
-    underbody_probability: Probability = 0.3  # a point hidden by a vehicle comes back under it
+    # Under-body returns: `underbody_probability` of the points hidden by a vehicle come back under it,
+    # `underbody_loss_db` weaker. `underbody_path` "fixed": that is all (an effective model, calibrated on real
+    # cluster counts; docs/SIM_TO_REAL.md); "ground_bounce": each also loses what its path costs, the road bounce
+    # and the guided bounces under the blockers (visibility.underbody_path_loss_db, with the road's
+    # `ground_reflection_coefficient` and the floor's `underbody_floor_reflection`), and skips the two-ray factor.
+    underbody_probability: Probability = 0.3
     underbody_loss_db: float = pydantic.Field(8.0, ge=0)
+    underbody_path: Literal["fixed", "ground_bounce"] = "fixed"
+    underbody_floor_reflection: float = pydantic.Field(0.5, gt=0, le=1)  # |rho| of a vehicle floor (rough metal)
     vehicle_ground_clearance_m: float = pydantic.Field(0.2, ge=0)  # rays this low pass under a vehicle's body
 
     # Measurement noise (1 sigma) and quantisation of the ARS 408 cluster list.

@@ -194,6 +194,11 @@ def simulate_sweep(snapshot: WorldSnapshot, radar: RadarConfig, rng: np.random.G
     underbody = hidden & (rng.random(len(hidden)) < radar.underbody_probability)
     kind = np.where(underbody, KIND_UNDERBODY, pts.kind).astype(np.uint8)
     rcs = np.where(underbody, pts.rcs_dbsm - radar.underbody_loss_db, pts.rcs_dbsm)
+    if radar.underbody_path == "ground_bounce":
+        under = np.flatnonzero(underbody)
+        rcs[under] -= visibility.underbody_path_loss_db(
+            pts.position_global_m[under], own[under], s_pos, snapshot.vehicles, radar.vehicle_ground_clearance_m,
+            radar.ground_reflection_coefficient, radar.underbody_floor_reflection)
     pts = _Points(pts.position_global_m, pts.point_velocity_global_mps, pts.body_velocity_global_mps,
                   pts.body_yaw_rate_radps, rcs, kind, pts.body).take(~hidden | underbody)
 
@@ -205,6 +210,8 @@ def simulate_sweep(snapshot: WorldSnapshot, radar: RadarConfig, rng: np.random.G
         p = global_to_radar.apply(points.position_global_m)
         rr, aa = detection.range_azimuth(p)
         ground = detection.ground_multipath_db(rr, float(s_pos[2]), points.position_global_m[:, 2], radar)
+        if radar.underbody_path == "ground_bounce":  # no direct ray to interfere with: the bounce is in its RCS
+            ground[points.kind == KIND_UNDERBODY] = 0.0
         gain, side, zone = detection.beam(rr, aa, radar, detection.elevation_rad(p), scan)
         return detection.snr_db(points.rcs_dbsm, rr, gain + ground, radar), side, zone
 
