@@ -16,10 +16,13 @@ growing with range (at any height). A point is kept only if
 - (persistence, optional: `min_persistent_sweeps` > 0) a static-looking point has a static-looking detection
   within a radius (global x-y, growing with range) in that many of the `history_sweeps` earlier radar sweeps;
 - (seen) at least `seen_fraction` of its surface's height band is in the camera's view (`star_vlm.filters.sight`):
-  the band is its box's bottom..top, else the ground up to its highest lidar point (surfaces stand on the ground,
-  where their base is the radar's strongest reflector); occluders are the lidar points on the camera's ray (their
-  top up to one `lidar_ring_spacing_deg` ring over them) and the annotated boxes it crosses, never the point's own
-  box, standing on the ground; the image's top and bottom edges bound the view.
+  the band is its box's bottom..top, else the ground up to its highest lidar point within the radar's position
+  scatter (the persistence radius; none there: within the search radius), as surfaces stand on the ground, where
+  their base is the radar's strongest reflector; occluders are the lidar points on the camera's ray (their top up
+  to one `lidar_ring_spacing_deg` ring over them) and the annotated boxes it crosses, never the point's own box,
+  standing on the ground, nearer than the point by a self-shadow margin (`shadow_margin_m`; on a line-like lidar
+  surface off boxes, the radar's errors carried along the ray at the surface's incidence,
+  `sight.self_shadow_margin_m`); the image's top and bottom edges bound the view.
 Batched over keyframes: k-d trees and bearing bins in the ground plane with keyframes side by side, reductions with
 `np.minimum.at` / `np.maximum.at`; per keyframe only the table walk of the sweep readers is Python.
 """
@@ -36,7 +39,8 @@ from star_vlm.filters.lidar_rules import GROUND_HEIGHT_M
 from star_vlm.filters.nearby import ball_pairs
 from star_vlm.filters.sight import (
     KEYFRAME_SHIFT_M, beyond_lidar_reach, ground_plane_xy, lowest_seen_height_boxes,
-    lowest_seen_height_lidar, own_box, own_box_entry_m, seen_share, stays_in_image,
+    lowest_seen_height_lidar, own_box, own_box_entry_m, seen_share, self_shadow_margin_m, stays_in_image,
+    surface_incidence,
 )
 
 def lidar_camera_xyz_m(lidar: LidarBatch, intrinsic: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
@@ -165,15 +169,23 @@ def seen_share_of(inputs: FilterInputs, p: LidarSurfaceParams, rows: np.ndarray,
                   solid: np.ndarray, lidar_xy: np.ndarray, point_xy: np.ndarray, owner: np.ndarray,
                   hit: np.ndarray, own: np.ndarray) -> np.ndarray:
     """(len(rows),) share of each radar point's surface band (its box's heights on a box, else the ground up to the
-    highest of its lidar surface points, else its own height) that the camera sees over the lidar and box
-    occluders on its ray (`sight`; a point's own box and the lidar points on it never hide it), within the image's
-    top and bottom edges at its depth (level camera). solid: the non-ground lidar points (lidar_xy: theirs);
-    owner, hit: the (radar point, solid lidar point) pairs of its surface; own: each radar point's box or -1."""
+    highest of its lidar surface points within the radar's position scatter, `persistence_radius_m` +
+    `persistence_radius_per_m` x range, of it, else the ground up to the highest in the search radius, else its
+    own height) that the camera sees over the lidar and box occluders on its ray (`sight`; a point's own box and
+    the lidar points on it never hide it; occluders within the self-shadow margin before it, `shadow_margin_m`, or
+    on a line-like lidar surface off boxes the incidence-dependent `sight.self_shadow_margin_m`, are its own
+    surface), within the image's top and bottom edges at its depth (level camera). solid: the non-ground lidar
+    points (lidar_xy: theirs); owner, hit: the (radar point, solid lidar point) pairs of its surface; own: each
+    radar point's box or -1."""
     batch, n = inputs.batch, len(inputs)
     h_cam = camera_height_m(lidar, batch.intrinsic, batch.camera_from_global[:, :3, 2], len(batch))
     ground_z = batch.camera_position_global_m[:, 2] - h_cam  # global z of each keyframe's ego ground
-    low, high = np.zeros(n), np.full(n, -np.inf)  # a surface stands on the ground, up to its highest lidar point
+    low, high, high_near = np.zeros(n), np.full(n, -np.inf), np.full(n, -np.inf)  # from the ground up to the top
     np.maximum.at(high, owner, lidar.height_ego_m[solid[hit]])
+    scatter_m = p.persistence_radius_m + p.persistence_radius_per_m * inputs.range_m  # the radar's position scatter
+    close = np.linalg.norm(lidar_xy[hit] - point_xy[owner], axis=1) <= scatter_m[owner]
+    np.maximum.at(high_near, owner[close], lidar.height_ego_m[solid[hit[close]]])
+    high = np.where(np.isfinite(high_near), high_near, high)  # a neighbour's top is not the top at the point
     bare = ~np.isfinite(high)  # no surface (min_surface_points 0): the radar point's own height
     low[bare] = high[bare] = inputs.global_xyz_m[bare, 2] - ground_z[inputs.keyframe[bare]]
     on = own >= 0
@@ -182,15 +194,26 @@ def seen_share_of(inputs: FilterInputs, p: LidarSurfaceParams, rows: np.ndarray,
     high[on] = low[on] + box_height
     b = inputs.keyframe[rows]
     distance = np.linalg.norm(point_xy[rows] - np.column_stack([b * KEYFRAME_SHIFT_M, np.zeros(len(rows))]), axis=1)
-    nearer_than = np.minimum(distance - p.shadow_margin_m, own_box_entry_m(inputs, rows, own,
-                                                                           p.boxes.on_box_margin_m))
+    sin_incidence, line = surface_incidence(inputs.keyframe[rows], point_xy[rows], lidar_xy,
+                                            *_pairs_of(rows, n, owner, hit))
+    margin = self_shadow_margin_m(distance, sin_incidence, line & (own[rows] < 0), p.shadow_bearing_deg,
+                                  p.shadow_margin_m)  # a box's own extent decides on a box (own_box_entry_m)
+    nearer_than = np.minimum(distance - margin, own_box_entry_m(inputs, rows, own, p.boxes.on_box_margin_m))
     lowest = np.maximum(
         lowest_seen_height_lidar(b, point_xy[rows], nearer_than, lidar.keyframe[solid], lidar_xy,
                                  lidar.height_ego_m[solid], h_cam, p.shadow_bearing_deg, p.shadow_reach_m,
                                  p.lidar_ring_spacing_deg),
-        lowest_seen_height_boxes(inputs, rows, own, h_cam, ground_z, p.shadow_margin_m))
+        lowest_seen_height_boxes(inputs, rows, own, h_cam, ground_z, margin))
     k = batch.intrinsic[b]
     depth_per_px = inputs.depth_m[rows] / k[:, 1, 1]  # heights at the point's depth within the image's rows
     highest = h_cam[b] + depth_per_px * k[:, 1, 2]
     lowest = np.maximum(lowest, h_cam[b] - depth_per_px * (batch.image_size_px[b, 1] - k[:, 1, 2]))
     return seen_share(low[rows], high[rows], lowest, highest)
+
+
+def _pairs_of(rows: np.ndarray, n: int, owner: np.ndarray, hit: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The (radar point, lidar point) pairs of the radar points `rows` (of n), owners renumbered 0..len(rows)-1."""
+    select = np.full(n, -1, dtype=np.int64)
+    select[rows] = np.arange(len(rows))
+    mine = select[owner] >= 0
+    return select[owner[mine]], hit[mine]

@@ -8,7 +8,9 @@ distance L on the same ray: the camera's horizon over its occluders. The lowest 
 is the maximum of that over
 - the non-ground lidar points in the ray's bearing bin and the two beside it (`lowest_seen_height_lidar`), nearer
   than the point by more than a margin and than the place where the ray enters the point's own box (a body never
-  hides a point on itself: range noise puts radar points anywhere in their footprint);
+  hides a point on itself: range noise puts radar points anywhere in their footprint); on a line-like lidar
+  surface (`surface_incidence`) the margin follows the incidence (`self_shadow_margin_m`), so that a point behind
+  the face of a wall or barrier row met at a grazing angle is hidden by the face;
 - the annotated boxes the ground-plane ray crosses (2-D slab test), except the point's own; a box hides heights up
   to the bound at its entry or exit, whichever is higher (`lowest_seen_height_boxes`).
 The seen share of the surface is the part of its height band between that lowest seen height and the highest
@@ -24,6 +26,10 @@ from star_vlm.filters.doppler import on_box_pairs
 from star_vlm.filters.inputs import FilterInputs
 
 KEYFRAME_SHIFT_M = 1.0e5  # keyframes side by side in the ground plane, farther apart than any search reach
+RADAR_RANGE_ACCURACY_M = 0.4  # ARS 408-21 data sheet, the coarser of its two scans: range +-0.40 m (far) ...
+RADAR_AZIMUTH_ACCURACY_DEG = 0.3  # ... azimuth +-0.3 deg (near scan at boresight; far scan +-0.1 deg)
+LINE_VARIANCE_RATIO = 4.0  # a surface is line-like (wall, barrier row, kerb) where its lidar points' ground-plane
+#                            variance along their main axis is at least this many times that across it (std ratio 2)
 
 
 def ground_plane_xy(xyz_camera_m: np.ndarray, keyframe: np.ndarray, camera_from_global: np.ndarray) -> np.ndarray:
@@ -155,10 +161,46 @@ def _segment_cummax(values: np.ndarray, start: np.ndarray) -> np.ndarray:
     return out
 
 
+def surface_incidence(keyframe: np.ndarray, point_xy: np.ndarray, lidar_xy: np.ndarray, owner: np.ndarray,
+                      hit: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(P,) |sin| of the angle between each radar point's camera ray and the main axis of its lidar surface points
+    (the (owner, hit) pairs: ground-plane PCA of lidar_xy[hit] around point_xy[owner]), and (P,) bool: that surface
+    is line-like (at least 3 points, variance ratio >= LINE_VARIANCE_RATIO); sin 1 where it is not."""
+    n = len(point_xy)
+    count = np.bincount(owner, minlength=n).astype(float)
+    offset = lidar_xy[hit] - point_xy[owner]
+    mean = [np.bincount(owner, offset[:, j], n) / np.maximum(count, 1.0) for j in (0, 1)]
+    dx, dy = offset[:, 0] - mean[0][owner], offset[:, 1] - mean[1][owner]
+    cxx, cyy, cxy = (np.bincount(owner, w, n) for w in (dx * dx, dy * dy, dx * dy))
+    half, root = 0.5 * (cxx + cyy), np.sqrt(0.25 * (cxx - cyy) ** 2 + cxy ** 2)
+    line = (count >= 3) & (half + root > LINE_VARIANCE_RATIO * np.maximum(half - root, 1e-12))
+    axis = 0.5 * np.arctan2(2.0 * cxy, cxx - cyy)
+    ray = np.arctan2(point_xy[:, 1], point_xy[:, 0] - keyframe * KEYFRAME_SHIFT_M)
+    return np.where(line, np.abs(np.sin(axis - ray)), 1.0), line
+
+
+def self_shadow_margin_m(distance_m: np.ndarray, sin_incidence: np.ndarray, line: np.ndarray,
+                         bearing_bin_deg: float, max_margin_m: float) -> np.ndarray:
+    """Along-ray margin before a radar point (ground-plane distance L = distance_m from the camera) inside which
+    the occluders on its ray are taken as its own surface. On a line-like lidar surface met at incidence alpha (its
+    face a line through the true scatterer) the face's own lidar points lie in front of the radar point by up to
+    the radar's range error along the ray (RADAR_RANGE_ACCURACY_M) plus, per metre across the ray, 1 / tan alpha
+    metres along it: across the ray the radar's azimuth error (L tan RADAR_AZIMUTH_ACCURACY_DEG) and the bearing
+    window's reach (the ray's bin and the two beside it: up to L tan(2 bins) to a side). Capped at max_margin_m; a
+    point farther behind the face is behind the surface (the far side or the joint of a barrier row seen at a
+    grazing angle). Elsewhere max_margin_m."""
+    s = np.clip(sin_incidence, 1e-6, 1.0)
+    across_per_m = np.tan(np.radians(RADAR_AZIMUTH_ACCURACY_DEG)) + np.tan(np.radians(2.0 * bearing_bin_deg))
+    across = distance_m * across_per_m
+    along = RADAR_RANGE_ACCURACY_M + across * np.sqrt(1.0 - s ** 2) / s
+    return np.where(line, np.minimum(along, max_margin_m), max_margin_m)
+
+
 def lowest_seen_height_boxes(inputs: FilterInputs, rows: np.ndarray, own: np.ndarray, camera_height: np.ndarray,
-                             ground_z_global_m: np.ndarray, margin_m: float) -> np.ndarray:
+                             ground_z_global_m: np.ndarray, margin_m: float | np.ndarray) -> np.ndarray:
     """(len(rows),) lowest height at each radar point (rows) that the annotated boxes its ground-plane camera ray
-    crosses (not its own box `own`, up to margin_m before it) leave in view; -inf where none is crossed."""
+    crosses (not its own box `own`, up to margin_m before it: one value, or one per row) leave in view; -inf where
+    none is crossed."""
     batch, out = inputs.batch, np.full(len(rows), -np.inf)
     point, box = inputs.box_pairs
     select = np.full(len(inputs), -1, dtype=np.int64)
@@ -170,7 +212,8 @@ def lowest_seen_height_boxes(inputs: FilterInputs, rows: np.ndarray, own: np.nda
     length = np.linalg.norm(inputs.global_xyz_m[point, :2] - batch.camera_position_global_m[inputs.keyframe[point], :2],
                             axis=1)
     t_in = np.maximum(t_in, 1e-3)  # a box around the camera hides from just in front of it
-    t_out = np.minimum(t_out, 1.0 - margin_m / np.maximum(length, 1e-9))
+    margin = np.broadcast_to(np.asarray(margin_m, dtype=float), (len(rows),))[select[point]]
+    t_out = np.minimum(t_out, 1.0 - margin / np.maximum(length, 1e-9))
     crosses = t_in <= t_out
     k = inputs.keyframe[point]
     h_cam = camera_height[k]

@@ -173,3 +173,48 @@ def test_beyond_the_lidar_reach_the_option_keeps_what_nothing_denies():
               {"keyframe": 0, "xyz": (25.0, 0.0, 0.0)}]
     assert _seen(points, rows, seen_fraction=0.0) == [False, False, False]
     assert _seen(points, rows, seen_fraction=0.0, keep_beyond_lidar=True) == [True, True, False]
+
+
+def _row(start_xy, direction_deg, height_m, half_length_m, step_m=0.1):
+    """Lidar points every step_m along a straight line (a barrier row's face) through start_xy, one ring high."""
+    d = np.radians(direction_deg)
+    return [(0, start_xy[0] + s * np.cos(d), start_xy[1] + s * np.sin(d), height_m)
+            for s in np.arange(-half_length_m, half_length_m + 1e-9, step_m)]
+
+
+def test_a_point_behind_the_face_of_a_grazed_barrier_row_is_hidden_by_it():
+    # a 0.8 m barrier row (lidar points every 0.1 m, one on the ray) whose face crosses the ray (along +x) before
+    # the radar point at 20 m. Line-like surface: the self-shadow margin is 0.4 + 20 (tan 0.3 + tan 0.4 deg) /
+    # tan alpha = 0.4 + 0.244 / tan alpha. Crossing 1 m before it at 30 deg: margin 0.82 m, so the face at 19 m
+    # hides up to 0.8 x 20 / 19 = 0.84 m, the whole 0..0.8 m band
+    behind = [{"keyframe": 0, "xyz": (20.0, 0.0, 0.0)}]
+    assert _seen(behind, _row((19.0, 0.0), 30.0, 0.8, 3.0)) == [False]
+    # crossing 0.6 m before it: at 60 deg (margin 0.54 m) the face at 19.4 m hides it; at 20 deg (0.6 sin 20 =
+    # 0.21 m behind the face, within the radar's errors across it) the margin is 1.07 m and the face points nearer
+    # than 18.93 m are 0.17 m or more beside the ray, 0.5 deg, outside its bearing window: in view
+    assert _seen(behind, _row((19.4, 0.0), 60.0, 0.8, 3.0)) == [False]
+    assert _seen(behind, _row((19.4, 0.0), 20.0, 0.8, 3.0)) == [True]
+    assert _seen(behind, _row((19.4, 0.0), 20.0, 0.8, 3.0), shadow_margin_m=0.5) == [False]  # the cap
+    # the same heights as a compact cluster at 19.4..19.5 m (not line-like): the fixed 2 m margin, in view
+    cluster = [(0, x, y, 0.8) for x in (19.4, 19.5) for y in (-0.05, 0.05)]
+    assert _seen(behind, cluster) == [True]
+    # a point on the face itself: its own face points in the bearing window (within 20 tan 0.4 deg = 0.14 m of
+    # the ray) lie at most 0.14 / tan 20 = 0.38 m in front, inside the margin: in view
+    assert _seen(behind, _row((20.0, 0.0), 20.0, 0.8, 3.0)) == [True]
+
+
+def test_the_band_top_is_the_surface_at_the_point_not_a_neighbour():
+    # a 0.8 m barrier at (10, 0) and a 3 m post 0.55 m beside it: both within the 0.6 m search radius at 10 m, only
+    # the barrier within the radar's position scatter (0.3 + 0.01 x 10 = 0.4 m). A 0.4 m kerb at 6 m hides up to
+    # 0.4 x 10 / 6 = 0.67 m at 10 m: of the barrier's 0..0.8 m, 0.17 in view (dropped); the band up to the post's
+    # top would have been 0.78 in view
+    lidar = ([(0, 10.0, 0.0, 0.5), (0, 10.0, 0.0, 0.8), (0, 6.0, 0.0, 0.4)]
+             + [(0, 10.0, 0.55, z) for z in (1.0, 2.0, 3.0)])
+    barrier = [{"keyframe": 0, "xyz": (10.0, 0.0, 0.0)}]
+    assert _seen(barrier, lidar) == [False]
+    assert _seen(barrier, lidar, persistence_radius_m=0.6) == [True]
+    # the post itself (bearing 3.1 deg, off the kerb's): its band 0..3 m is all in view
+    assert _seen([{"keyframe": 0, "xyz": (10.0, 0.55, 0.0)}], lidar) == [True]
+    # no lidar point within the scatter: the band is taken up to the highest point in the search radius (the post)
+    assert _seen([{"keyframe": 0, "xyz": (10.0, 0.1, 0.0)}], lidar[2:], persistence_radius_m=0.1,
+                 persistence_radius_per_m=0.0) == [True]
