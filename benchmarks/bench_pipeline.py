@@ -29,18 +29,12 @@ goal is >= 19 keyframes/s over the whole command at 34k keyframes (30 minutes). 
 too: CPU time per keyframe / workers is the wall time on free cores (the fixed part, tables and index, runs in one
 process).
 
-Measured 2026-12-15 20:28-20:35 UTC on this 2-core machine shared with other sessions (load average 1.8 -> 3.6),
-the 2-scene x 8 s urban export (`simradar generate --config configs/sim/urban.yaml --scenes 2 --seconds 8`; ~57
-annotations per sample, 32 boxes in view) copied to 34,016 keyframes, --slice 300, --repeats 3, the script of HEAD
-5e3c26f and of this change back to back: before, devkit 1,006 us CPU per keyframe, pipeline 280 us, 3.6x; after,
-devkit 1,014 us, pipeline 193 us, 5.3x, pipeline_read 244 us, 4.2x (goal 20x: NOT met, 3.9x short); tables 22.7 /
-24.3 s, annotation index 10.7 / 9.3 s (index-amortised ratio 1.6x / 2.1x), token -> record dicts 0.7 / 0.8 s; bench
-command 23.1 / 22.8 ms CPU per keyframe (two-point fit, noisy at this load). A pair at load 2.0-2.6 (20:17-20:23):
-299 us (3.5x) before, 174 us (5.8x) after without the camera columns. Where the ~195 us go (CPU, 1,600 keyframes,
-timers around each step, load 3.4): load_batch 81 (Python table walk ~38, assembly of poses, calibrations and
-annotation rows 30, pcd decode 13), anno_queries_batch 62 (projection.project_boxes_batch 22, box_corners_m 9,
-query projection ~5, IoU filter 4.6), radar_queries_batch 26 (projection ~9, occlusion filter 9), camera columns
-16.5, concatenation 9; reading a KeyframeMeta costs ~52 us per keyframe. docs/SCALE.md says what 20x needs.
+Measured 2026-12-15 22:25-22:43 UTC on this 2-core machine shared with other sessions (load average 2.9-6.9), the
+2-scene x 12 s urban export (`simradar generate --config configs/sim/urban.yaml --scenes 2 --seconds 12 --seed 0`)
+copied to 34,032 keyframes, --slice 300 (287 keyframes used), --repeats 3, the script of HEAD 5ecffd9 and of this
+change run back to back in both orders: pipeline CPU per keyframe 145 / 158 us before (6.7x / 7.1x the devkit's
+978 / 1,118 us), 99 / 113 us after (10.2x / 9.7x of 1,011 / 1,093 us); with every KeyframeMeta read 108 / 128 us
+(9.3x / 8.6x). Goal 20x: NOT met (~50 us). Where the time goes and what 20x needs: docs/SCALE.md.
 
     python benchmarks/bench_pipeline.py --dataroot DIR [--version v1.0-sim] [--keyframes 34000] [--slice 400]
         [--workers 2] [--out result.json]

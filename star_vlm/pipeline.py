@@ -24,13 +24,7 @@ from star_vlm.labels import (
     radar_labels,
     radial_velocity_camera_mps,
 )
-from star_vlm.projection import (
-    ProjectedRadar,
-    box_corners_m,
-    boxes_behind_camera,
-    project_batch,
-    project_boxes_batch,
-)
+from star_vlm.projection import ProjectedRadar, project_boxes_indexed, project_indexed
 
 
 @dataclass(frozen=True)
@@ -100,11 +94,11 @@ class RadarQueriesBatch:
 
 def radar_queries_batch(batch: KeyframeBatch, cfg: BenchConfig,
                         lidar: LidarSource | None = None) -> RadarQueriesBatch:
-    """`radar_queries` of every keyframe: one projection, one k-d tree, one label pass."""
+    """`radar_queries` of every keyframe: one (compiled) projection, one k-d tree, one label pass."""
     kf = batch.sweep_keyframe[batch.point_sweep]
-    uv, depth, inside = project_batch(batch.points[:, :3], batch.camera_from_radar[batch.point_sweep],
-                                      batch.intrinsic[kf], batch.image_size_px[kf], cfg.projection.min_depth_m,
-                                  cfg.projection.border_px)
+    uv, depth, inside = project_indexed(batch.points[:, :3], batch.camera_from_radar, batch.point_sweep,
+                                        batch.intrinsic, batch.image_size_px, kf, cfg.projection.min_depth_m,
+                                        cfg.projection.border_px)
     kf = kf[inside]
     projected = ProjectedRadar(uv[inside], depth[inside], batch.points[inside], batch.pcd_row[inside],
                                batch.sweep_index[batch.point_sweep[inside]])
@@ -129,18 +123,14 @@ class AnnoQueriesBatch:
 
 
 def anno_queries_batch(batch: KeyframeBatch, cfg: BenchConfig) -> AnnoQueriesBatch:
-    """`anno_queries` of every keyframe in one pass (boxes, IoU filter, query points, labels)."""
+    """`anno_queries` of every keyframe in one pass (boxes, IoU filter, query points, labels); the box and query
+    projections compiled, each row reading its keyframe's camera (projection.py has their numpy reference)."""
     kf = batch.ann_keyframe
-    cam_from_global, intrinsic, size = batch.camera_from_global[kf], batch.intrinsic[kf], batch.image_size_px[kf]
-    # boxes wholly behind the camera (about half of them) skip the corner projection: its result for them is known
-    ahead = np.flatnonzero(~boxes_behind_camera(batch.ann_center_global_m, batch.ann_size_wlh_m, cam_from_global))
-    xyxy, valid = np.zeros((len(kf), 4)), np.zeros(len(kf), dtype=bool)
-    corners = box_corners_m(batch.ann_center_global_m[ahead], batch.ann_size_wlh_m[ahead],
-                            batch.ann_rotation_global[ahead])
-    xyxy[ahead], valid[ahead] = project_boxes_batch(corners, cam_from_global[ahead], intrinsic[ahead], size[ahead])
+    xyxy, valid = project_boxes_indexed(batch.ann_center_global_m, batch.ann_size_wlh_m, batch.ann_rotation_global,
+                                        kf, batch.camera_from_global, batch.intrinsic, batch.image_size_px)
     query = query_points_global_m(batch.ann_center_global_m, batch.ann_size_wlh_m, cfg.anno.query_height_m)
-    uv, _, inside = project_batch(query, cam_from_global, intrinsic, size, cfg.projection.min_depth_m,
-                                  cfg.projection.border_px)
+    uv, _, inside = project_indexed(query, batch.camera_from_global, kf, batch.intrinsic, batch.image_size_px, kf,
+                                    cfg.projection.min_depth_m, cfg.projection.border_px)
     cam_position = batch.camera_position_global_m[kf]
     distance = np.linalg.norm(query - cam_position, axis=1)
     iou_kept = np.zeros(len(distance), dtype=bool)

@@ -6,8 +6,9 @@ The dataset is processed in batches of whole consecutive scenes (`batch_groups`:
 `ego_labels_batch` per batch, and the parts are concatenated. Every step works row by row (a keyframe's numbers
 never depend on the other keyframes of its batch; tests/pipeline checks batches of any size against the batch of
 one), so a run sharded by scene over any number of workers gives the same bytes as one process. The keyframe
-metadata (`KeyframeMetas`: scenes, camera chains, offsets into the batch's token columns) is built as columns; a
-keyframe's `KeyframeMeta` (CameraFrames, file paths, instances) is made when the QA writer or an audit reads it.
+metadata (`KeyframeMetas`: scenes, camera frames, offsets into the batch's token columns) is built as columns, the
+camera frames by `load_batch` from what its walk read (`Walked.cameras`); a keyframe's `KeyframeMeta`
+(CameraFrames, file paths, instances) is made when the QA writer or an audit reads it.
 """
 from __future__ import annotations
 
@@ -22,12 +23,12 @@ import numpy as np
 from nuscenes.nuscenes import NuScenes
 
 from star_vlm.config import BenchConfig
-from star_vlm.data.batch import KeyframeBatch, batch_from_records
+from star_vlm.data.batch import CameraColumns, KeyframeBatch, batch_from_records
 from star_vlm.data.batch_loader import AnnotationIndex, Files, Walked, annotation_index, load_batch
 from star_vlm.data.lidar import LidarSource
 from star_vlm.data.loader import SkippedSample, ordered_samples, temporal_tokens
 from star_vlm.data.records import CameraFrame
-from star_vlm.data.tables import open_nuscenes, token_records, transform_matrices
+from star_vlm.data.tables import open_nuscenes, token_records
 from star_vlm.pipeline import (
     AnnoQueriesBatch,
     RadarQueriesBatch,
@@ -50,42 +51,6 @@ class KeyframeMeta:
     sweep_tokens: tuple[str, ...]  # this keyframe's radar sweeps (keyframe sweep first)
     sweep_paths: tuple[str, ...]  # their pcd files
     instance_tokens: tuple[str, ...]  # one per annotation row of this keyframe (batch order)
-
-
-@dataclass(frozen=True)
-class CameraColumns:
-    """Camera sample_data as columns: `loader.camera_frame` of each of F frames the batch loader has already
-    checked (files, sizes, intrinsics), poses and calibrations converted in one vectorised pass."""
-
-    tokens: tuple[str, ...]  # (F,)
-    paths: tuple[str, ...]  # (F,) absolute jpg paths
-    timestamp_us: np.ndarray  # (F,) int64
-    size_px: np.ndarray  # (F, 2) int64 width, height
-    intrinsic: np.ndarray  # (F, 3, 3) pixels
-    ego_from_camera: np.ndarray  # (F, 4, 4)
-    global_from_ego: np.ndarray  # (F, 4, 4)
-
-    @staticmethod
-    def of(nusc: NuScenes, tokens: list[str]) -> "CameraColumns":
-        sd_of = token_records(nusc, "sample_data")
-        sds = list(map(sd_of.__getitem__, tokens))
-        pose_of, calib_of = token_records(nusc, "ego_pose"), token_records(nusc, "calibrated_sensor")
-        poses = [pose_of[sd["ego_pose_token"]] for sd in sds]
-        calibs = [calib_of[sd["calibrated_sensor_token"]] for sd in sds]
-        prefix = os.path.join(nusc.dataroot, "")  # prefix + a (relative) table file name = os.path.join(root, name)
-        return CameraColumns(
-            tuple(tokens), tuple(prefix + sd["filename"] for sd in sds),
-            np.array([sd["timestamp"] for sd in sds], dtype=np.int64).reshape(-1),
-            np.array([(sd["width"], sd["height"]) for sd in sds], dtype=np.int64).reshape(-1, 2),
-            np.array([c["camera_intrinsic"] for c in calibs], dtype=float).reshape(-1, 3, 3),
-            transform_matrices(np.array([c["translation"] for c in calibs], dtype=float).reshape(-1, 3),
-                               np.array([c["rotation"] for c in calibs], dtype=float).reshape(-1, 4)),
-            transform_matrices(np.array([p["translation"] for p in poses], dtype=float).reshape(-1, 3),
-                               np.array([p["rotation"] for p in poses], dtype=float).reshape(-1, 4)))
-
-    def frame(self, f: int) -> CameraFrame:
-        return CameraFrame(self.tokens[f], self.paths[f], int(self.timestamp_us[f]), int(self.size_px[f, 0]),
-                           int(self.size_px[f, 1]), self.intrinsic[f], self.ego_from_camera[f], self.global_from_ego[f])
 
 
 @dataclass(frozen=True)
@@ -209,12 +174,15 @@ def _batch_run(nusc: NuScenes, pairs: list, cfg: BenchConfig, index: AnnotationI
     walked = Walked()
     batch, skipped = load_batch(nusc, pairs, cfg, index, files, walked)
     radar, anno = radar_queries_batch(batch, cfg, lidar), anno_queries_batch(batch, cfg)
-    chains = [walked.chains.get(t) or tuple(temporal_tokens(nusc, t, cfg.frames.count, cfg.frames.stride,
-                                                            cfg.frames.at_scene_start))
-              for t in batch.camera_tokens]  # the reference loader's keyframes (perturbations) are walked here
     scene_of = {s["token"]: sc for sc, s in pairs}
-    metas = keyframe_metas(nusc, index, batch, tuple(map(scene_of.__getitem__, batch.sample_tokens)), chains,
-                           cfg.frames.count)
+    scenes = tuple(map(scene_of.__getitem__, batch.sample_tokens))
+    if walked.cameras is None:  # the reference loader's keyframes (perturbations): their chains are walked here
+        chains = [tuple(temporal_tokens(nusc, t, cfg.frames.count, cfg.frames.stride, cfg.frames.at_scene_start))
+                  for t in batch.camera_tokens]
+        metas = keyframe_metas(nusc, index, batch, scenes, chains, cfg.frames.count)
+    else:
+        metas = KeyframeMetas.of(batch, scenes, cfg.frames.count, walked.cameras, os.path.join(nusc.dataroot, ""),
+                                 token_records(nusc, "sample_data"), index.row, index.instance_tokens)
     return PipelineRun(dataroot, version, cfg, batch, radar, anno, ego_labels_batch(batch), metas, tuple(skipped))
 
 

@@ -7,13 +7,19 @@ Frame changes, one matrix each (numbered as in the devkit):
   4. ego at the camera time -> camera     (inverse camera calibrated_sensor)
   5. camera -> pixels                     (intrinsic, divide by depth)
 Kept: depth > min_depth_m and border < u < W - border, border < v < H - border (the devkit's rule, border 1 px).
-Pure numpy, no I/O; arrays are (N, 3) points and (N, 2) pixels.
+Pure geometry, no I/O; arrays are (N, 3) points and (N, 2) pixels. The batched steps exist twice: in numpy with one
+matrix per row (`project_batch`, `boxes_behind_camera` + `box_corners_m` + `project_boxes_batch`: the reference)
+and compiled with numba, each row reading its matrix through an index (`project_indexed`, `project_boxes_indexed`:
+the pipeline's path); tests/pipeline/test_projection_compiled.py checks both give the same bits.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
+from numba import types
+from numba.extending import intrinsic
 
 from star_vlm.data.records import CameraFrame, RadarSweep
 
@@ -171,3 +177,135 @@ def project_boxes_batch(corners_global_m: np.ndarray, camera_from_global_m: np.n
     valid = front.any(axis=1) & (xyxy[:, 2] > xyxy[:, 0]) & (xyxy[:, 3] > xyxy[:, 1])
     xyxy[~valid] = 0.0
     return xyxy, valid
+
+
+
+# --- compiled twins of the batched steps (same bits as the numpy reference above) ------------------------------
+# Elementwise numpy arithmetic is reproduced operation by operation (numba without fast-math contracts nothing;
+# error_model "numpy": x / 0.0 gives +-inf or NaN as in numpy). The two (3, 3) @ (3, 8) products of
+# project_boxes_batch go through numpy's matmul, i.e. BLAS: the OpenBLAS of numpy's x86-64 wheels (0.3.31 here,
+# its dgemm kernel for an FMA3 CPU) computes each entry as the fused chain fma(a2, b2, fma(a1, b1, a0 * b0)), which
+# `_dot3_blas` writes out. tests/pipeline/test_projection_compiled.py checks the bits where numpy does so; a BLAS
+# that rounds otherwise gives boxes that differ from the numpy reference by rounding only.
+
+
+@intrinsic
+def _fma(typingctx, a, b, c):
+    """a * b + c rounded once (IEEE fused multiply-add)."""
+    sig = types.float64(types.float64, types.float64, types.float64)
+
+    def codegen(context, builder, signature, args):
+        return builder.fma(*args)
+    return sig, codegen
+
+
+@numba.njit(cache=True)
+def _dot3_blas(a0, a1, a2, b0, b1, b2):
+    """One entry of a k = 3 matrix product as OpenBLAS's dgemm computes it."""
+    return _fma(a2, b2, _fma(a1, b1, a0 * b0))
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _project_indexed(points_m, transforms, transform_row, intrinsic, image_size_px, camera_row, min_depth_m,
+                     border_px):
+    n = points_m.shape[0]
+    uv = np.empty((n, 2))
+    depth = np.empty(n)
+    kept = np.empty(n, dtype=np.bool_)
+    for i in range(n):
+        m, k, b = transforms[transform_row[i]], intrinsic[camera_row[i]], camera_row[i]
+        x, y, z = points_m[i, 0], points_m[i, 1], points_m[i, 2]
+        cx = m[0, 0] * x + m[0, 1] * y + m[0, 2] * z + m[0, 3]  # _rotate's order, then the translation
+        cy = m[1, 0] * x + m[1, 1] * y + m[1, 2] * z + m[1, 3]
+        cz = m[2, 0] * x + m[2, 1] * y + m[2, 2] * z + m[2, 3]
+        w = k[2, 0] * cx + k[2, 1] * cy + k[2, 2] * cz
+        u = (k[0, 0] * cx + k[0, 1] * cy + k[0, 2] * cz) / w
+        v = (k[1, 0] * cx + k[1, 1] * cy + k[1, 2] * cz) / w
+        uv[i, 0], uv[i, 1], depth[i] = u, v, cz
+        kept[i] = ((cz > min_depth_m) and (u > border_px) and (u < image_size_px[b, 0] - border_px)
+                   and (v > border_px) and (v < image_size_px[b, 1] - border_px))
+    return uv, depth, kept
+
+
+def project_indexed(points_m: np.ndarray, transforms: np.ndarray, transform_row: np.ndarray, intrinsic: np.ndarray,
+                    image_size_px: np.ndarray, camera_row: np.ndarray, min_depth_m: float = 1.0,
+                    border_px: float = 1.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """`project_batch(points_m, transforms[transform_row], intrinsic[camera_row], image_size_px[camera_row], ...)`
+    compiled, without the (N, 4, 4) gathers: points_m (N, 3) sensor frame, transforms (T, 4, 4) sensor -> camera,
+    intrinsic (B, 3, 3), image_size_px (B, 2) W, H; transform_row, camera_row (N,) int64."""
+    return _project_indexed(np.ascontiguousarray(points_m, dtype=np.float64),
+                            np.ascontiguousarray(transforms, dtype=np.float64), np.asarray(transform_row, np.int64),
+                            np.ascontiguousarray(intrinsic, dtype=np.float64),
+                            np.ascontiguousarray(image_size_px, dtype=np.float64), np.asarray(camera_row, np.int64),
+                            float(min_depth_m), float(border_px))
+
+
+@numba.njit(cache=True)
+def _clip(x, high):
+    """np.clip(x, 0, high) of a non-NaN x (a -0.0 stays -0.0, as in numpy)."""
+    x = 0.0 if x < 0.0 else x
+    return high if x > high else x
+
+
+_CORNER_SIGNS_C = np.ascontiguousarray(_CORNER_SIGNS)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _project_boxes_indexed(center_m, size_wlh_m, rotation, camera_row, camera_from_global_m, intrinsic,
+                           image_size_px, near_m, signs):
+    n = center_m.shape[0]
+    xyxy = np.zeros((n, 4))
+    valid = np.zeros(n, dtype=np.bool_)
+    corner = np.empty(3)
+    for i in range(n):
+        b = camera_row[i]
+        c, k, r = camera_from_global_m[b], intrinsic[b], rotation[i]
+        sw, sl, sh = size_wlh_m[i, 0], size_wlh_m[i, 1], size_wlh_m[i, 2]
+        # boxes_behind_camera: the centre's depth plus the half diagonal
+        depth = c[2, 0] * center_m[i, 0] + c[2, 1] * center_m[i, 1] + c[2, 2] * center_m[i, 2]
+        if depth + c[2, 3] + 0.5 * np.sqrt(sw * sw + sl * sl + sh * sh) < near_m - 1e-6:
+            continue
+        h0, h1, h2 = 0.5 * sl, 0.5 * sw, 0.5 * sh  # box_corners_m: length, width, height halves
+        u_min, v_min, u_max, v_max = np.inf, np.inf, -np.inf, -np.inf
+        front_any, nan_seen = False, False
+        for j in range(8):
+            l0, l1, l2 = signs[j, 0] * h0, signs[j, 1] * h1, signs[j, 2] * h2
+            for a in range(3):
+                corner[a] = r[a, 0] * l0 + r[a, 1] * l1 + r[a, 2] * l2 + center_m[i, a]
+            cx = _dot3_blas(c[0, 0], c[0, 1], c[0, 2], corner[0], corner[1], corner[2]) + c[0, 3]
+            cy = _dot3_blas(c[1, 0], c[1, 1], c[1, 2], corner[0], corner[1], corner[2]) + c[1, 3]
+            cz = _dot3_blas(c[2, 0], c[2, 1], c[2, 2], corner[0], corner[1], corner[2]) + c[2, 3]
+            if not cz > near_m:
+                continue
+            front_any = True
+            w = _dot3_blas(k[2, 0], k[2, 1], k[2, 2], cx, cy, cz)
+            u = _dot3_blas(k[0, 0], k[0, 1], k[0, 2], cx, cy, cz) / w
+            v = _dot3_blas(k[1, 0], k[1, 1], k[1, 2], cx, cy, cz) / w
+            if u != u or v != v:
+                nan_seen = True  # numpy's min / max propagate it and the box ends not valid
+            u_min, u_max = (u if u < u_min else u_min), (u if u > u_max else u_max)  # ties keep the first, as numpy
+            v_min, v_max = (v if v < v_min else v_min), (v if v > v_max else v_max)
+        if not front_any or nan_seen:
+            continue
+        x0, y0 = _clip(u_min, image_size_px[b, 0]), _clip(v_min, image_size_px[b, 1])
+        x1, y1 = _clip(u_max, image_size_px[b, 0]), _clip(v_max, image_size_px[b, 1])
+        if x1 > x0 and y1 > y0:
+            xyxy[i, 0], xyxy[i, 1], xyxy[i, 2], xyxy[i, 3] = x0, y0, x1, y1
+            valid[i] = True
+    return xyxy, valid
+
+
+def project_boxes_indexed(center_m: np.ndarray, size_wlh_m: np.ndarray, rotation: np.ndarray,
+                          camera_row: np.ndarray, camera_from_global_m: np.ndarray, intrinsic: np.ndarray,
+                          image_size_px: np.ndarray, near_m: float = BOX_NEAR_M) -> tuple[np.ndarray, np.ndarray]:
+    """(xyxy (M, 4), valid (M,)) of M boxes, compiled: `project_boxes_batch(box_corners_m(...),
+    camera_from_global_m[camera_row], ...)` where `boxes_behind_camera` keeps the box, (0, 0, 0, 0) and not valid
+    where it culls it (what the projection gives there). Boxes: centre, size, (M, 3, 3) rotation, global frame;
+    camera_row (M,) int64 into B cameras: camera_from_global_m (B, 4, 4), intrinsic (B, 3, 3), image_size_px (B, 2)."""
+    return _project_boxes_indexed(np.ascontiguousarray(center_m, dtype=np.float64),
+                                  np.ascontiguousarray(size_wlh_m, dtype=np.float64),
+                                  np.ascontiguousarray(rotation, dtype=np.float64), np.asarray(camera_row, np.int64),
+                                  np.ascontiguousarray(camera_from_global_m, dtype=np.float64),
+                                  np.ascontiguousarray(intrinsic, dtype=np.float64),
+                                  np.ascontiguousarray(image_size_px, dtype=np.float64), float(near_m),
+                                  _CORNER_SIGNS_C)

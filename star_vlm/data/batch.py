@@ -3,15 +3,19 @@
 B keyframes, S radar sweeps, P radar points, A annotations; ragged parts carry the index of their owner
 (`sweep_keyframe`, `point_sweep`, `ann_keyframe`), sorted by it, so that one projection, one k-d tree and one
 label pass serve the whole batch. `batch_from_records` builds it from `KeyframeRecord`s (the reference path);
-`star_vlm.data.batch_loader.load_batch` builds the same arrays straight from the tables.
+`star_vlm.data.batch_loader.load_batch` builds the same arrays straight from the tables. `CameraColumns`: the
+keyframes' camera frames as columns (the metadata beside a batch).
 """
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 
 import numpy as np
+from nuscenes.nuscenes import NuScenes
 
-from star_vlm.data.records import KeyframeRecord
+from star_vlm.data.records import CameraFrame, KeyframeRecord
+from star_vlm.data.tables import token_records, transform_matrices
 from star_vlm.labels import attribute_motion
 from star_vlm.projection import camera_from_global, camera_from_sensor
 
@@ -80,3 +84,41 @@ def batch_from_records(records: list[KeyframeRecord]) -> KeyframeBatch:
         ann_velocity_global_mps=np.concatenate([a.velocity_global_mps for a in ann] + [np.zeros((0, 3))]),
         ann_attribute_motion=attribute_motion(tuple(x for a in ann for x in a.attributes)),
     )
+
+
+@dataclass(frozen=True)
+class CameraColumns:
+    """Camera sample_data as columns: `loader.camera_frame` of each of F frames the batch loader has already
+    checked (files, sizes, intrinsics), poses and calibrations converted in one vectorised pass. `of` reads them
+    from the tables (the reference loader's keyframes); `batch_loader.load_batch` builds the same columns from its
+    walk (`Walked.cameras`)."""
+
+    tokens: tuple[str, ...]  # (F,)
+    paths: tuple[str, ...]  # (F,) absolute jpg paths
+    timestamp_us: np.ndarray  # (F,) int64
+    size_px: np.ndarray  # (F, 2) int64 width, height
+    intrinsic: np.ndarray  # (F, 3, 3) pixels
+    ego_from_camera: np.ndarray  # (F, 4, 4)
+    global_from_ego: np.ndarray  # (F, 4, 4)
+
+    @staticmethod
+    def of(nusc: NuScenes, tokens: list[str]) -> "CameraColumns":
+        sd_of = token_records(nusc, "sample_data")
+        sds = list(map(sd_of.__getitem__, tokens))
+        pose_of, calib_of = token_records(nusc, "ego_pose"), token_records(nusc, "calibrated_sensor")
+        poses = [pose_of[sd["ego_pose_token"]] for sd in sds]
+        calibs = [calib_of[sd["calibrated_sensor_token"]] for sd in sds]
+        prefix = os.path.join(nusc.dataroot, "")  # prefix + a (relative) table file name = os.path.join(root, name)
+        return CameraColumns(
+            tuple(tokens), tuple(prefix + sd["filename"] for sd in sds),
+            np.array([sd["timestamp"] for sd in sds], dtype=np.int64).reshape(-1),
+            np.array([(sd["width"], sd["height"]) for sd in sds], dtype=np.int64).reshape(-1, 2),
+            np.array([c["camera_intrinsic"] for c in calibs], dtype=float).reshape(-1, 3, 3),
+            transform_matrices(np.array([c["translation"] for c in calibs], dtype=float).reshape(-1, 3),
+                               np.array([c["rotation"] for c in calibs], dtype=float).reshape(-1, 4)),
+            transform_matrices(np.array([p["translation"] for p in poses], dtype=float).reshape(-1, 3),
+                               np.array([p["rotation"] for p in poses], dtype=float).reshape(-1, 4)))
+
+    def frame(self, f: int) -> CameraFrame:
+        return CameraFrame(self.tokens[f], self.paths[f], int(self.timestamp_us[f]), int(self.size_px[f, 0]),
+                           int(self.size_px[f, 1]), self.intrinsic[f], self.ego_from_camera[f], self.global_from_ego[f])

@@ -21,7 +21,7 @@ import numpy as np
 from nuscenes.nuscenes import NuScenes
 
 from star_vlm.config import BenchConfig
-from star_vlm.data.batch import KeyframeBatch, batch_from_records
+from star_vlm.data.batch import CameraColumns, KeyframeBatch, batch_from_records
 from star_vlm.data.can_bus import can_pose_path, can_velocity_at
 from star_vlm.data.loader import (
     SampleError,
@@ -202,9 +202,25 @@ def _pose_pair(nusc: NuScenes, sd_of: dict[str, dict], sample: dict, cam: dict) 
 @dataclass
 class Walked:
     """What `load_batch` read of the tables beyond the batch, so that the keyframe metadata (pipeline_run) needs no
-    second walk: each loaded keyframe's camera chain."""
+    second walk: the camera frames of the keyframes the fast path loaded (None where the reference loader read
+    the batch)."""
 
-    chains: dict[str, tuple[str, ...]] = field(default_factory=dict)  # keyframe camera -> K tokens, oldest first
+    cameras: CameraColumns | None = None  # (B * K,) keyframe b's K frames at rows b * K ..., oldest first
+
+
+def _read(path: str) -> bytes:
+    """The whole file (raw os calls: a third of `open(...).read()`'s time on a radar pcd of a few kB)."""
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        parts = [os.read(fd, _READ_BYTES)]
+        while len(parts[-1]) == _READ_BYTES:  # a file past one read: go on until the short (or empty) one
+            parts.append(os.read(fd, _READ_BYTES))
+    finally:
+        os.close(fd)
+    return parts[0] if len(parts) == 1 else b"".join(parts)
+
+
+_READ_BYTES = 1 << 16  # a nuScenes radar pcd: ~6 kB (125 points of 43 bytes and the header)
 
 
 def _pcd_layout(path: str, blob: bytes, cache: dict) -> tuple[np.dtype, int, int]:
@@ -239,8 +255,8 @@ def load_batch(nusc: NuScenes, pairs: list[tuple[dict, dict]], cfg: BenchConfig,
     """The KeyframeBatch of the usable (scene, sample) pairs, in order, and the skipped ones with their reasons.
 
     Same content as `batch_from_records([load_keyframe(...) ...])`. With calibration perturbations active the
-    reference loader is used (stress runs are not the hot path). `walked`, if given, receives the camera chains
-    of the keyframes loaded by the fast path (not of those the reference loader read).
+    reference loader is used (stress runs are not the hot path). `walked`, if given, receives the camera frames
+    of the keyframes (`Walked.cameras`) where the fast path loaded them (not where the reference loader read them).
     """
     if cfg.perturbation.active:
         records, skipped = [], []
@@ -259,15 +275,13 @@ def load_batch(nusc: NuScenes, pairs: list[tuple[dict, dict]], cfg: BenchConfig,
     kf, skipped, rejected = [], [], []
     pose_tokens: dict[str, int] = {}
     calib_tokens: dict[str, int] = {}
-    sweeps, blobs, anns = [], [], []
+    sweeps, blobs, anns, frame_rows = [], [], [], []
     can_files: dict[str, Path | None] = {}
     intrinsic_ok: dict[str, bool] = {}
-
-    def pose(token: str) -> int:
-        return pose_tokens.setdefault(token, len(pose_tokens))
-
-    def calib(token: str) -> int:
-        return calib_tokens.setdefault(token, len(calib_tokens))
+    exists, sample_row, max_sweeps, skip_start = files.exists, index.sample_row, cfg.radar.sweeps, (
+        cfg.frames.at_scene_start == "skip")
+    poses_only, auto_ego = cfg.ego.source == "poses", cfg.ego.source == "auto"
+    pose, calib = pose_tokens.setdefault, calib_tokens.setdefault  # token -> its row, new tokens appended
 
     for scene, sample in pairs:
         try:
@@ -275,41 +289,39 @@ def load_batch(nusc: NuScenes, pairs: list[tuple[dict, dict]], cfg: BenchConfig,
             if cam_ch not in data or radar_ch not in data:
                 raise _Reject
             cam = sd_of[data[cam_ch]]
-            if not files.exists(cam["filename"]) or not _size_ok(cam):
+            if not exists(cam["filename"]) or not _size_ok(cam):
                 raise _Reject
             frames = [cam]
             for _ in range(k - 1):  # the temporal frames: prev links exist and their images too
                 try:
                     frame = _walk(sd_of, frames[-1], stride)
                 except _Reject:
-                    if cfg.frames.at_scene_start != "skip":
+                    if not skip_start:
                         break
                     # load_keyframe's error, once the keyframe camera passed its checks (camera_frame)
                     if _intrinsic_ok(nusc, cam, intrinsic_ok) and cam["ego_pose_token"] in pose_of:
                         raise _Skip(too_few_frames(nusc, cam["token"], len(frames), k, stride)) from None
                     raise
-                if not (files.exists(frame["filename"]) and _size_ok(frame)
-                        and _intrinsic_ok(nusc, frame, intrinsic_ok)):
+                if not (exists(frame["filename"]) and _size_ok(frame) and _intrinsic_ok(nusc, frame, intrinsic_ok)):
                     raise _Reject
                 frames.append(frame)
             pair = _pose_pair(nusc, sd_of, sample, cam)
             prev, nxt = (cam, cam) if pair is None else pair  # no pair: equal times give NaN velocities
             chain, token = [], data[radar_ch]
-            while token and len(chain) < cfg.radar.sweeps:
+            while token and len(chain) < max_sweeps:
                 sd = sd_of[token]
                 path = prefix + sd["filename"]
                 try:
-                    with open(path, "rb") as fh:
-                        blob = fh.read()
+                    blob = _read(path)
                 except OSError:
                     raise _Reject from None
                 chain.append((sd, blob, _pcd_layout(path, blob, headers)))
                 token = sd["prev"]
-            can = None if cfg.ego.source == "poses" else _can_velocity(root, scene["name"], int(cam["timestamp"]),
-                                                                      cfg.ego.source, can_files)
+            can = None if poses_only or (auto_ego and can_files.get(scene["name"], 0) is None) else _can_velocity(
+                root, scene["name"], int(cam["timestamp"]), cfg.ego.source, can_files)  # (a scene without CAN)
             if not _intrinsic_ok(nusc, cam, intrinsic_ok):
                 raise _Reject
-            ann_sample = index.sample_row[sample["token"]]  # its rows: the devkit's sample["anns"]
+            ann_sample = sample_row[sample["token"]]  # its rows: the devkit's sample["anns"]
         except (_Reject, KeyError):
             rejected.append((scene, sample))
             continue
@@ -317,15 +329,20 @@ def load_batch(nusc: NuScenes, pairs: list[tuple[dict, dict]], cfg: BenchConfig,
             skipped.append(SkippedSample.of(sample["token"], skip.error))
             continue
         b = len(kf)
-        kf.append((scene, sample, cam, calib(cam["calibrated_sensor_token"]), pose(cam["ego_pose_token"]),
-                   prev["timestamp"], pose(prev["ego_pose_token"]), nxt["timestamp"], pose(nxt["ego_pose_token"]), can))
+        kf.append((scene, sample, cam, calib(cam["calibrated_sensor_token"], len(calib_tokens)),
+                   pose(cam["ego_pose_token"], len(pose_tokens)), prev["timestamp"],
+                   pose(prev["ego_pose_token"], len(pose_tokens)), nxt["timestamp"],
+                   pose(nxt["ego_pose_token"], len(pose_tokens)), can))
         for i, (sd, blob, layout) in enumerate(chain):
-            sweeps.append((b, i, sd["token"], calib(sd["calibrated_sensor_token"]), pose(sd["ego_pose_token"])))
+            sweeps.append((b, i, sd["token"], calib(sd["calibrated_sensor_token"], len(calib_tokens)),
+                           pose(sd["ego_pose_token"], len(pose_tokens))))
             blobs.append((blob, layout))
         anns.append(ann_sample)
-        if walked is not None:  # loader.temporal_tokens: the oldest frame repeated at a scene start ("repeat")
-            walked.chains[cam["token"]] = ((frames[-1]["token"],) * (k - len(frames))
-                                           + tuple(f["token"] for f in frames[::-1]))
+        # loader.temporal_tokens' chain, oldest first: the oldest frame repeated at a scene start ("repeat")
+        for frame in [frames[-1]] * (k - len(frames)) + frames[::-1]:  # read while the records are in cache
+            frame_rows.append((frame["token"], frame["filename"], frame["timestamp"], frame["width"],
+                               frame["height"], calib(frame["calibrated_sensor_token"], len(calib_tokens)),
+                               pose(frame["ego_pose_token"], len(pose_tokens))))
     for scene, sample in rejected:
         _reference_reject(nusc, scene, sample, cfg, skipped)
     decoded, bad = _decode(blobs, cfg.radar.filter)
@@ -340,8 +357,10 @@ def load_batch(nusc: NuScenes, pairs: list[tuple[dict, dict]], cfg: BenchConfig,
     elif not kf:
         batch = batch_from_records([])
     else:
-        batch = _assemble(nusc, kf, sweeps, decoded, _annotation_rows(index, anns, wanted), index,
-                          list(pose_tokens), list(calib_tokens))
+        batch, cameras = _assemble(nusc, kf, sweeps, decoded, _annotation_rows(index, anns, wanted), index,
+                                   list(pose_tokens), list(calib_tokens), frame_rows)
+        if walked is not None:
+            walked.cameras = cameras
     return batch, sorted(skipped, key=lambda s: order[s.sample_token])
 
 
@@ -419,13 +438,20 @@ def _invert_rigid(m: np.ndarray) -> np.ndarray:
     return out
 
 
-def _assemble(nusc, kf, sweeps, decoded, anns, index, pose_list, calib_list) -> KeyframeBatch:
+def _assemble(nusc, kf, sweeps, decoded, anns, index, pose_list, calib_list,
+              frame_rows) -> tuple[KeyframeBatch, CameraColumns]:
     poses = records_of(nusc, "ego_pose", pose_list, "a sample_data")
     calibs = records_of(nusc, "calibrated_sensor", calib_list, "a sample_data")
     pose_m = transform_matrices(_floats(poses, "translation", 3), _floats(poses, "rotation", 4))
     calib_m = transform_matrices(_floats(calibs, "translation", 3), _floats(calibs, "rotation", 4))
     _, samples, cams, cam_calib, cam_pose, t_prev, prev_pose, t_next, next_pose, can = (list(c) for c in zip(*kf))
-    intrinsic = np.array([calibs[c]["camera_intrinsic"] for c in cam_calib], dtype=float).reshape(-1, 3, 3)
+    frame_tokens, frame_files, frame_times, frame_widths, frame_heights, frame_calib, frame_pose = (
+        list(c) for c in zip(*frame_rows))
+    camera_calibs = sorted(set(cam_calib).union(frame_calib))  # a few per batch: each intrinsic converted once
+    intrinsic_of = np.zeros((len(calibs), 3, 3))
+    intrinsic_of[camera_calibs] = np.array([calibs[c]["camera_intrinsic"] for c in camera_calibs],
+                                           dtype=float).reshape(-1, 3, 3)
+    intrinsic = intrinsic_of[cam_calib]
     ego_from_camera, global_from_ego = calib_m[cam_calib], pose_m[cam_pose]
     camera_from_global = _invert_rigid(ego_from_camera) @ _invert_rigid(global_from_ego)
     cam_offset = np.concatenate([ego_from_camera[:, :3, 3], np.ones((len(kf), 1))], axis=1)[..., None]  # (B, 4, 1)
@@ -443,6 +469,11 @@ def _assemble(nusc, kf, sweeps, decoded, anns, index, pose_list, calib_list) -> 
     sweep_kf = np.array(sweep_kf, dtype=np.int64)
     points, pcd_row, point_sweep = decoded
     rows, ann_keyframe = anns
+    prefix = os.path.join(nusc.dataroot, "")  # prefix + a (relative) table file name = os.path.join(root, name)
+    cameras = CameraColumns(  # CameraColumns.of of the frames, from the poses and calibrations converted above
+        tuple(frame_tokens), tuple(map(prefix.__add__, frame_files)), np.array(frame_times, dtype=np.int64),
+        np.stack([np.array(frame_widths, dtype=np.int64), np.array(frame_heights, dtype=np.int64)], axis=1),
+        intrinsic_of[frame_calib], calib_m[frame_calib], pose_m[frame_pose])
     return KeyframeBatch(
         sample_tokens=tuple(s["token"] for s in samples),
         camera_tokens=tuple(c["token"] for c in cams),
@@ -464,4 +495,4 @@ def _assemble(nusc, kf, sweeps, decoded, anns, index, pose_list, calib_list) -> 
         ann_rotation_global=rotation_matrices(index.rotation_wxyz[rows]),
         ann_velocity_global_mps=index.velocity_global_mps[rows],
         ann_attribute_motion=index.attribute_motion[rows],
-    )
+    ), cameras
