@@ -23,6 +23,7 @@ _SCALE = float(1 << SHIFT_BITS)
 MAX_VERTICES = 6  # a quad clipped by one plane has at most 5; polygons are padded by repeating their last vertex
 MIN_AREA_PX2 = 0.25  # faces that project smaller than this cover no pixel centre reliably and are skipped
 SMALL_AREA_PX2 = 800  # faces that cover at most this are rasterised together in one vectorised pass
+_NO_CODES = np.zeros((0, 0), np.uint8)  # fast.face_merge's code map of a face without details: BODY everywhere
 
 
 @dataclass(frozen=True)
@@ -131,18 +132,21 @@ def rasterise(
     `colour_rgb` (R, N_CODES, 3) uint8 colour of each code on each face, `instance_value` (R,) its instance id;
     `u_px` (W,), `v_px` (H,) float32 pixel coordinates. The buffers must be C-contiguous. Small faces go through
     one vectorised pass, the others are filled one by one; both test against the same buffer, so the order is
-    immaterial. The one-by-one fill merges each face compiled (`fast.face_merge`) when numba is installed and
-    `use_numba`, else with OpenCV (the reference): the same pixels and values.
+    immaterial. When numba is installed and `use_numba`, the one-by-one fill merges each face compiled
+    (`fast.face_merge`) and the small faces are filled face after face compiled (`fast.small_merge`); else with
+    OpenCV and numpy (the reference): the same pixels and values.
     """
     if not all(b.flags.c_contiguous for b in (inverse_depth, rgb, instance)):
         raise ValueError("rasterise needs C-contiguous inverse_depth, rgb and instance buffers")
     small = ~polygons.clipped & (polygons.area_px2 <= SMALL_AREA_PX2)  # thin far slivers too, whatever their rectangle
     detail_row = np.full(len(polygons), -1)
     detail_row[polygons.detailed] = np.arange(len(polygons.detailed))
-    fill = _fill_each_compiled if use_numba and fast.AVAILABLE else _fill_each
+    compiled = use_numba and fast.AVAILABLE
+    fill = _fill_each_compiled if compiled else _fill_each
     fill(polygons, np.flatnonzero(~small), detail_row, colour_rgb, instance_value, inverse_depth, rgb, instance,
          u_px, v_px)
-    _fill_small(polygons, np.flatnonzero(small), detail_row, colour_rgb, instance_value, inverse_depth, rgb, instance)
+    fill_small = _fill_small_compiled if compiled else _fill_small
+    fill_small(polygons, np.flatnonzero(small), detail_row, colour_rgb, instance_value, inverse_depth, rgb, instance)
 
 
 def _face_inputs(polygons, idx, detail_row):
@@ -162,18 +166,20 @@ def _fill_each_compiled(polygons, idx, detail_row, colour_rgb, instance_value, i
     bodies, details, codes, rows = _face_inputs(polygons, idx, detail_row)
     coefs = polygons.inverse_depth_coef[idx].astype(np.float32)
     values = instance_value[idx].tolist()
+    taken = np.empty(inverse_depth.shape[1], bool)
     for k, (x0, y0, x1, y1) in enumerate(polygons.rect_px[idx].tolist()):
         shape = (y1 - y0, x1 - x0)
         mask = np.zeros(shape, np.uint8)
         cv2.fillConvexPoly(mask, bodies[k], 255, cv2.LINE_8, SHIFT_BITS)
-        code_map = np.full(shape, BODY, np.uint8)
-        if rows[k] >= 0:
+        code_map = _NO_CODES  # BODY everywhere
+        if rows[k] >= 0 and codes[k].any():
+            code_map = np.full(shape, BODY, np.uint8)
             for code, poly in zip(codes[k].tolist(), details[k]):
                 if code:
                     cv2.fillConvexPoly(code_map, poly, code, cv2.LINE_8, SHIFT_BITS)
         a, b, c = coefs[k]
         fast.face_merge(a, b, c, u_px, v_px, x0, y0, mask, code_map, colour_rgb[idx[k]], values[k], inverse_depth,
-                        rgb, instance)
+                        rgb, instance, taken)
 
 
 def _fill_each(polygons, idx, detail_row, colour_rgb, instance_value, inverse_depth, rgb, instance, u_px, v_px):
@@ -246,6 +252,15 @@ def _row_spans(quads_uv: np.ndarray, rect_px: np.ndarray):
     ok = last >= first
     first = first[ok].astype(int)
     return quad[ok], y[ok], first, last[ok].astype(int) - first + 1
+
+
+def _fill_small_compiled(polygons, idx, detail_row, colour_rgb, instance_value, inverse_depth, rgb, instance):
+    """`_fill_small` face after face, compiled (`fast.small_merge`): the same pixels and values."""
+    if not len(idx):
+        return
+    fast.small_merge(np.ascontiguousarray(polygons.body_uv[idx, :4]), polygons.rect_px[idx],
+                     polygons.inverse_depth_coef[idx], detail_row[idx], polygons.details_uv, polygons.detail_code,
+                     colour_rgb[idx], instance_value[idx], inverse_depth, rgb, instance)
 
 
 def _fill_small(polygons, idx, detail_row, colour_rgb, instance_value, inverse_depth, rgb, instance) -> None:

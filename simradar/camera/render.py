@@ -11,6 +11,7 @@ when numba is installed, else with numpy/OpenCV, the reference (`use_numba=False
 """
 from __future__ import annotations
 
+import weakref
 from collections.abc import Mapping
 from dataclasses import dataclass
 
@@ -26,7 +27,7 @@ from simradar.camera.texture import add_ground_grain, grain_levels
 from simradar.camera.pinhole import camera_from_global
 from simradar.camera.raster import face_polygons, rasterise
 from simradar.camera.shading import draw_light, face_colours
-from simradar.world import WorldSnapshot
+from simradar.world import Boxes, WorldSnapshot
 
 MAX_INSTANCE = int(np.iinfo(np.uint16).max)
 
@@ -57,6 +58,22 @@ def _instance_values(ids: tuple[str, ...], instance_index: Mapping[str, int]) ->
     return values
 
 
+# `Boxes.is_vehicle` of a scene's static scenery, computed once per Boxes object while it is alive (the traffic hands
+# the same object to every snapshot of a scene).
+_STATIC_IS_VEHICLE: dict[int, tuple[weakref.ref, np.ndarray]] = {}
+
+
+def _static_is_vehicle(boxes: Boxes) -> np.ndarray:
+    key = id(boxes)
+    hit = _STATIC_IS_VEHICLE.get(key)
+    if hit is not None and hit[0]() is boxes:
+        return hit[1]
+    flags = boxes.is_vehicle
+    flags.flags.writeable = False
+    _STATIC_IS_VEHICLE[key] = (weakref.ref(boxes, lambda _ref, key=key: _STATIC_IS_VEHICLE.pop(key, None)), flags)
+    return flags
+
+
 def render_frame(
     snapshot: WorldSnapshot, camera: CameraConfig, rng: np.random.Generator, instance_index: Mapping[str, int],
     use_numba: bool = True,
@@ -72,7 +89,7 @@ def render_frame(
     to_camera = camera_from_global(snapshot.ego, camera)
     boxes = snapshot.all_boxes
     instances = _instance_values(boxes.ids, instance_index)
-    light = draw_light(render, boxes.is_vehicle, rng)
+    light = draw_light(render, np.r_[snapshot.vehicles.is_vehicle, _static_is_vehicle(snapshot.scenery)], rng)
     noise_dy, noise_dx = rng.integers(0, 1 + np.subtract(const.noise_tile.shape[:2], size[::-1])) if (
         const.noise_tile is not None) else (0, 0)
 
@@ -93,7 +110,9 @@ def render_frame(
         add_ground_grain(rgb, snapshot.ego, camera)
 
     # 2. Boxes through the z-buffer (inverse depth: nearer is larger; the ground's is the start).
-    inverse_depth = const.ground_inverse_depth.copy()
+    inverse_depth = np.empty_like(const.ground_inverse_depth)
+    inverse_depth[:row0] = 0.0  # no ground above its first row: only the rows below are read
+    inverse_depth[row0:] = const.ground_inverse_depth[row0:]
     instance = np.zeros(size[::-1], np.uint16)
     geometry = BoxFaceGeometry.concatenate(
         [box_face_geometry(snapshot.vehicles), cached_box_face_geometry(snapshot.scenery)])  # scenery: once a scene

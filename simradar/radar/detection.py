@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from simradar.radar import fast
 from simradar.radar.config import RadarConfig
 
 
@@ -133,13 +134,18 @@ def capped_lists(list_index: np.ndarray, snr_db_values: np.ndarray, max_detectio
 
 def resolved_peaks(range_m: np.ndarray, azimuth_rad: np.ndarray, radial_velocity_mps: np.ndarray,
                    snr_db_values: np.ndarray, range_cell_m: np.ndarray, azimuth_cell_rad: np.ndarray,
-                   doppler_cell_mps: float) -> np.ndarray:
+                   doppler_cell_mps: float, use_numba: bool = True) -> np.ndarray:
     """(N,) bool: the detection is a peak of its own, i.e. no stronger detection lies within one resolution cell
     of it in range, azimuth and radial velocity at once (its own scan's cells, (N,) arrays). Scatterers that share
-    a range-Doppler-azimuth cell give one peak, so one cluster: the strongest's (ties broken by index)."""
+    a range-Doppler-azimuth cell give one peak, so one cluster: the strongest's (ties broken by index). Compiled
+    (`simradar.radar.fast`) when numba is installed and `use_numba`, else in numpy (the reference): the same."""
     n = len(range_m)
     if n < 2:
         return np.ones(n, dtype=bool)
+    if use_numba and fast.AVAILABLE:
+        f64 = lambda a: np.ascontiguousarray(a, dtype=float)  # noqa: E731
+        return fast.resolved_peaks(f64(range_m), f64(azimuth_rad), f64(radial_velocity_mps), f64(snr_db_values),
+                                   f64(range_cell_m), f64(azimuth_cell_rad), float(doppler_cell_mps))
     same = (np.abs(range_m[:, None] - range_m[None, :]) < range_cell_m[:, None])
     same &= np.abs(azimuth_rad[:, None] - azimuth_rad[None, :]) < azimuth_cell_rad[:, None]
     same &= np.abs(radial_velocity_mps[:, None] - radial_velocity_mps[None, :]) < doppler_cell_mps

@@ -83,7 +83,7 @@ def dyn_prop(
     v_c = np.asarray(radial_velocity_comp_mps, dtype=float)
     still = np.abs(v_c) < radar.stationary_threshold_mps
     out = np.where(v_c > 0, DYN_MOVING, DYN_ONCOMING)
-    clean = np.isin(state, (VALID, MULTI_TARGET))
+    clean = (state == VALID) | (state == MULTI_TARGET)
     p_candidate = np.where(clean, radar.stationary_candidate_probability, radar.weak_candidate_probability)
     out = np.where(still, np.where(rng.random(n) < p_candidate, DYN_CANDIDATE, DYN_STATIONARY), out)
     vel = np.asarray(point_velocity_radar_mps, dtype=float)[:, :2]
@@ -179,15 +179,19 @@ def build_fields(
     snr = np.asarray(snr_db, dtype=float)
     mirror = (kind == KIND_GHOST) & (rng.random(n) < radar.ghost_invalid_probability)
     reach = radar.interference_cells
-    scan = np.array([z.scan for z in zones])[zone]
+    scan_names = sorted({z.scan for z in zones})
+    scan = np.array([scan_names.index(z.scan) for z in zones])[zone]  # the scan of each cluster, as an integer
     neighbours = unresolved_neighbours(r, az, reach * range_cell, reach * azimuth_cell)
     neighbours &= scan[:, None] == scan[None, :]  # the two scans' lists are detected apart
     far_half_angle = max((z.half_angle_deg for z in zones if z.scan == "far"), default=0.0)
-    far_in_near = (scan == "near") & (r > radar.near_far_range_flag_m) & (np.degrees(np.abs(az)) <= far_half_angle)
+    near = np.array([z.scan == "near" for z in zones])[zone]
+    far_in_near = near & (r > radar.near_far_range_flag_m) & (np.degrees(np.abs(az)) <= far_half_angle)
     state = invalid_states(snr, measured.rcs_dbsm, neighbours, np.asarray(sidelobe, bool), mirror, radar, far_in_near)
     out["invalid_state"] = state
     out["pdh0"] = _PDH0_LUT[state]
-    invalid = np.isin(state, INVALID_STATES)
+    invalid = np.zeros(n, dtype=bool)
+    for code in INVALID_STATES:  # np.isin costs more than these comparisons on a few hundred clusters
+        invalid |= state == code
     measured_snr = np.maximum(10.0 ** (snr / 10.0), cfar_threshold_snr(radar))  # a reported cluster passed it
     ambiguous = rng.random(n) < np.exp(-measured_snr / 10.0 ** (radar.ambiguity_snr_db / 10.0))
     out["ambig_state"] = np.where(invalid, 0, np.where(ambiguous, 1, 3))

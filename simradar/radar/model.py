@@ -15,6 +15,7 @@ far), each sorted by measured range, ids 0..N-1, as in real nuScenes pcds.
 """
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -73,11 +74,35 @@ class _Points:
     body: np.ndarray  # index into snapshot.all_boxes, -1 for none
 
     def take(self, idx: np.ndarray) -> "_Points":
-        return _Points(*(getattr(self, f)[idx] for f in self.__dataclass_fields__))
+        """The points at integer or boolean `idx` (a mask is turned into indices once, not once per field)."""
+        idx = np.flatnonzero(idx) if idx.dtype == bool else idx
+        return _Points(self.position_global_m[idx], self.point_velocity_global_mps[idx],
+                       self.body_velocity_global_mps[idx], self.body_yaw_rate_radps[idx], self.rcs_dbsm[idx],
+                       self.kind[idx], self.body[idx])
 
     @staticmethod
     def concatenate(parts: "list[_Points]") -> "_Points":
         return _Points(*(np.concatenate([getattr(p, f) for p in parts]) for f in _Points.__dataclass_fields__))
+
+
+# What the scatterers need of a scene's static scenery (scatterers.BoxShape, building and rough masks), computed once
+# per Boxes object while it is alive (the traffic hands the same object to every snapshot of a scene).
+_STATIC: dict[int, tuple[weakref.ref, tuple]] = {}
+
+
+def _scenery_constants(scenery: Boxes) -> tuple[scatterers.BoxShape, np.ndarray, np.ndarray]:
+    """`scatterers.box_shape(scenery)`, (N,) bool building and (N,) bool rough (ROUGH_CATEGORIES), cached."""
+    key = id(scenery)
+    hit = _STATIC.get(key)
+    if hit is not None and hit[0]() is scenery:
+        return hit[1]
+    shape = scatterers.box_shape(scenery)
+    building = np.array([c == BUILDING_CATEGORY for c in scenery.category], dtype=bool)
+    rough = np.array([c in ROUGH_CATEGORIES for c in scenery.category], dtype=bool)
+    for a in (*(getattr(shape, f) for f in shape.__dataclass_fields__), building, rough):
+        a.flags.writeable = False
+    _STATIC[key] = (weakref.ref(scenery, lambda _ref, key=key: _STATIC.pop(key, None)), (shape, building, rough))
+    return shape, building, rough
 
 
 def _within_zones(boxes: Boxes, global_to_radar: RigidTransform, radar: RadarConfig) -> np.ndarray:
@@ -110,19 +135,19 @@ def _surface_points(
                                     max_points_per_box=radar.max_points_per_vehicle,
                                     face_aspect_exponent=radar.face_aspect_exponent, **common)
     reach = np.flatnonzero(_within_zones(snapshot.scenery, global_to_radar, radar))
-    category = [snapshot.scenery.category[i] for i in reach]
-    building = np.array([c == BUILDING_CATEGORY for c in category], dtype=bool)
-    rough = np.array([c in ROUGH_CATEGORIES for c in category], dtype=bool)
+    shape, building, rough = _scenery_constants(snapshot.scenery)
+    shape, building, rough = shape.take(reach), building[reach], rough[reach]
     sce = scatterers.box_scatterers(
         snapshot.scenery.take(reach), point_spacing_m=radar.scenery_point_spacing_m,
         max_points_per_box=np.where(building, radar.max_points_per_building, radar.max_points_per_scenery),
-        face_aspect_exponent=np.where(rough, radar.building_aspect_exponent, radar.face_aspect_exponent), **common)
-    body = np.r_[veh.box_index, reach[sce.box_index] + n_veh].astype(int)
+        face_aspect_exponent=np.where(rough, radar.building_aspect_exponent, radar.face_aspect_exponent),
+        shape=shape, **common)
+    body = np.concatenate([veh.box_index, reach[sce.box_index] + n_veh]).astype(int)
     pos = np.concatenate([veh.position_global_m, sce.position_global_m])
-    kind = np.r_[np.full(len(veh), KIND_VEHICLE), np.full(len(sce), KIND_SCENERY)].astype(np.uint8)
+    kind = np.concatenate([np.full(len(veh), KIND_VEHICLE), np.full(len(sce), KIND_SCENERY)]).astype(np.uint8)
     vel_c, w = boxes.velocity_global_mps[body], boxes.yaw_rate_radps[body]
     vel_p = rigid_point_velocity(pos, boxes.center_global_m[body], vel_c, w)
-    return _Points(pos, vel_p, vel_c, w, np.r_[veh.rcs_dbsm, sce.rcs_dbsm], kind, body)
+    return _Points(pos, vel_p, vel_c, w, np.concatenate([veh.rcs_dbsm, sce.rcs_dbsm]), kind, body)
 
 
 
@@ -205,29 +230,36 @@ def simulate_sweep(snapshot: WorldSnapshot, radar: RadarConfig, rng: np.random.G
     # 5-8, scan by scan (each has its own detector and cluster list): radar equation (main or side lobe, elevation
     # beam, two-ray ground factor) and detection of the surface points; multipath ghosts of its vehicle detections;
     # false alarms; one cluster per resolved peak. Then the cap over the lists (near first).
-    def snr_of(points: _Points, scan: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(N,) SNR in dB, (N,) side-lobe flag and (N,) zone of `points` in one scan (`detection.beam`)."""
+    def geometry_of(points: _Points) -> tuple[np.ndarray, ...]:
+        """(N,) range, azimuth, two-ray ground factor in dB and elevation of `points`: the same in every scan."""
         p = global_to_radar.apply(points.position_global_m)
         rr, aa = detection.range_azimuth(p)
         ground = detection.ground_multipath_db(rr, float(s_pos[2]), points.position_global_m[:, 2], radar)
         if radar.underbody_path == "ground_bounce":  # no direct ray to interfere with: the bounce is in its RCS
             ground[points.kind == KIND_UNDERBODY] = 0.0
-        gain, side, zone = detection.beam(rr, aa, radar, detection.elevation_rad(p), scan)
+        return rr, aa, ground, detection.elevation_rad(p)
+
+    def snr_of(points: _Points, scan: str, geometry=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(N,) SNR in dB, (N,) side-lobe flag and (N,) zone of `points` in one scan (`detection.beam`);
+        `geometry`: `geometry_of(points)` where the caller has it."""
+        rr, aa, ground, elevation = geometry_of(points) if geometry is None else geometry
+        gain, side, zone = detection.beam(rr, aa, radar, elevation, scan)
         return detection.snr_db(points.rcs_dbsm, rr, gain + ground, radar), side, zone
 
     lists, list_snr, list_side, list_zone, list_index = [], [], [], [], []
+    surface_geometry = geometry_of(pts)  # the surface points are the same in both scans
     for k, scan in enumerate(radar.scan_order):
-        snr, side, zone = snr_of(pts, scan)
+        snr, side, zone = snr_of(pts, scan, surface_geometry)
         seen = detection.detect(snr, radar, rng)
         detected = pts.take(seen)
         ghosts, g_snr, g_side, g_zone = _ghosts(detected, snapshot, radar, s_pos, lambda g: snr_of(g, scan), rng)
         clutter, c_snr, c_side, c_zone = _clutter(radar, radar_to_global, s_pos, scan, rng)
         found = _Points.concatenate([detected, ghosts, clutter])
-        found_snr, found_zone = np.r_[snr[seen], g_snr, c_snr], np.r_[zone[seen], g_zone, c_zone]
+        found_snr, found_zone = np.concatenate([snr[seen], g_snr, c_snr]), np.concatenate([zone[seen], g_zone, c_zone])
         peak = _one_cluster_per_cell(found, found_snr, found_zone, radar, global_to_radar, s_pos, s_vel)
         lists.append(found.take(peak))
         list_snr.append(found_snr[peak])
-        list_side.append(np.r_[side[seen], g_side, c_side][peak])
+        list_side.append(np.concatenate([side[seen], g_side, c_side])[peak])
         list_zone.append(found_zone[peak])
         list_index.append(np.full(int(peak.sum()), k))
     allp = _Points.concatenate(lists)

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from simradar.radar import fast
 from simradar.world import Boxes
 
 GUARDRAIL_CATEGORY = "static.guardrail"
@@ -33,24 +34,58 @@ class Scatterers:
         return len(self.box_index)
 
 
-def _footprint_edges(boxes: Boxes) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(B, 4, 2) edge start corners, (B, 4, 2) edge vectors, (B, 4, 2) outward unit normals (global BEV).
+@dataclass(frozen=True)
+class BoxShape:
+    """What `box_scatterers` needs of B boxes that does not depend on the sensor: the footprint's edges (global
+    BEV) and which boxes are line targets. Static boxes (a scene's scenery) keep theirs (`model.py` caches it)."""
 
-    Corners in `box_corners` order FL, FR, RR, RL (clockwise seen from above); edge k runs corner k -> k+1.
-    """
-    start = boxes.corners_global_m[:, 4:8, :2]
-    vec = np.roll(start, -1, axis=1) - start
+    start: np.ndarray  # (B, 4, 2) edge start corners
+    vec: np.ndarray  # (B, 4, 2) edge vectors
+    normal: np.ndarray  # (B, 4, 2) outward unit normals
+    length: np.ndarray  # (B, 4) edge lengths, m
+    linear: np.ndarray  # (B,) bool: a line target (LINE_CATEGORIES)
+
+    def take(self, index: np.ndarray) -> "BoxShape":
+        return BoxShape(*(getattr(self, f)[index] for f in self.__dataclass_fields__))
+
+
+_FOOTPRINT_SX = np.array([1, 1, -1, -1]) * 0.5  # geometry.box_corners' bottom face, FL, FR, RR, RL
+_FOOTPRINT_SY = np.array([1, -1, -1, 1]) * 0.5
+
+
+def footprint_corners(boxes: Boxes) -> np.ndarray:
+    """(B, 4, 2) `boxes.corners_global_m[:, 4:8, :2]` (the same operations on the same numbers, so the same bits),
+    without the top face and the heights."""
+    w, l = boxes.size_wlh_m[:, 0, None], boxes.size_wlh_m[:, 1, None]
+    lx, ly = l * _FOOTPRINT_SX, w * _FOOTPRINT_SY
+    c, s = np.cos(boxes.yaw_global_rad)[:, None], np.sin(boxes.yaw_global_rad)[:, None]
+    centre = boxes.center_global_m
+    return np.stack([c * lx - s * ly + centre[:, 0, None], s * lx + c * ly + centre[:, 1, None]], axis=-1)
+
+
+def box_shape(boxes: Boxes) -> BoxShape:
+    """The BoxShape of `boxes`. Corners in `box_corners` order FL, FR, RR, RL (clockwise seen from above); edge k
+    runs corner k -> k+1."""
+    start = footprint_corners(boxes)
+    vec = start[:, [1, 2, 3, 0]] - start  # corner k + 1 - corner k
     length = np.linalg.norm(vec, axis=2, keepdims=True)
     normal = np.stack([-vec[..., 1], vec[..., 0]], axis=-1) / np.maximum(length, 1e-9)
-    return start, vec, normal
+    linear = np.array([c in LINE_CATEGORIES for c in boxes.category], dtype=bool)
+    return BoxShape(start, vec, normal, np.linalg.norm(vec, axis=2), linear)
 
 
-def _rank_within_groups(group: np.ndarray, key: np.ndarray) -> np.ndarray:
-    """(M,) 0-based rank of each element by ascending `key` among elements of the same `group`."""
+def _rank_within_groups(group: np.ndarray, key: np.ndarray, n_groups: int | None = None,
+                        use_numba: bool = True) -> np.ndarray:
+    """(M,) 0-based rank of each element by ascending `key` among elements of the same `group` (equal keys: by
+    position). Compiled (`simradar.radar.fast`, which needs `n_groups` > every group) when numba is installed,
+    `use_numba` and `n_groups` given, else by a lexsort (the reference): the same ranks."""
+    if use_numba and n_groups is not None and fast.AVAILABLE:
+        return fast.rank_within_groups(np.ascontiguousarray(group, np.int64), np.ascontiguousarray(key, float),
+                                       int(n_groups))
     order = np.lexsort((key, group))
     g = group[order]
-    first = np.r_[0, np.flatnonzero(g[1:] != g[:-1]) + 1]
-    starts = np.repeat(first, np.diff(np.r_[first, len(g)]))
+    first = np.concatenate([[0], np.flatnonzero(g[1:] != g[:-1]) + 1])
+    starts = np.repeat(first, np.diff(np.append(first, len(g))))
     rank = np.empty(len(group), dtype=int)
     rank[order] = np.arange(len(g)) - starts
     return rank
@@ -67,24 +102,25 @@ def box_scatterers(
     corner_gain_db: float,
     height_fraction: tuple[float, float],
     rng: np.random.Generator,
+    shape: BoxShape | None = None,
 ) -> Scatterers:
     """Scatterers of every box seen from a sensor at (3,) `sensor_position_global_m`; see the module docstring.
 
-    `max_points_per_box` and `face_aspect_exponent` are one value for all boxes or (B,) arrays, one per box."""
+    `max_points_per_box` and `face_aspect_exponent` are one value for all boxes or (B,) arrays, one per box;
+    `shape` is `box_shape(boxes)` where the caller has it."""
     n_boxes = len(boxes)
     if n_boxes == 0:
         return Scatterers(np.zeros((0, 3)), np.zeros(0, int), np.zeros(0, bool), np.zeros(0))
     sensor_xy = np.asarray(sensor_position_global_m, dtype=float)[:2]
-    start, vec, normal = _footprint_edges(boxes)
-    length = np.linalg.norm(vec, axis=2)  # (B, 4)
+    shape = box_shape(boxes) if shape is None else shape
+    start, vec, normal, length, linear = shape.start, shape.vec, shape.normal, shape.length, shape.linear
     mid = start + 0.5 * vec
     facing = np.einsum("bkd,bkd->bk", sensor_xy - mid, normal) > 0  # (B, 4)
     rng_centre = np.linalg.norm(boxes.center_global_m[:, :2] - sensor_xy, axis=1)
     spacing = np.maximum(point_spacing_m, rng_centre * azimuth_cell_rad)  # (B,)
 
     # Corners next to a facing edge (edge k ends at corner k+1, edge k-1 ends at corner k).
-    linear = np.array([c in LINE_CATEGORIES for c in boxes.category], dtype=bool)
-    corner_ok = (facing | np.roll(facing, 1, axis=1)) & ~linear[:, None]
+    corner_ok = (facing | facing[:, [3, 0, 1, 2]]) & ~linear[:, None]
     cb, ck = np.nonzero(corner_ok)
     corner_xy = start[cb, ck]
 
@@ -98,8 +134,8 @@ def box_scatterers(
     t = (cell + rng.uniform(0.15, 0.85, len(cell))) / np.repeat(counts, counts)
     face_xy = start[eb, ek] + t[:, None] * vec[eb, ek]
 
-    box_index = np.r_[cb, eb]
-    is_corner = np.r_[np.ones(len(cb), bool), np.zeros(len(eb), bool)]
+    box_index = np.concatenate([cb, eb])
+    is_corner = np.concatenate([np.ones(len(cb), bool), np.zeros(len(eb), bool)])
     xy = np.concatenate([corner_xy, face_xy])
     edge_normal = np.concatenate([np.zeros((len(cb), 2)), normal[eb, ek]])
 
@@ -108,7 +144,7 @@ def box_scatterers(
     key = np.where(is_corner, dist - 1e6, rng.random(len(xy)))
     visible_perimeter = np.where(facing, length, 0.0).sum(axis=1)
     budget = np.clip(np.ceil(visible_perimeter / spacing), 1, max_points_per_box).astype(int)
-    keep = _rank_within_groups(box_index, key) < budget[box_index]
+    keep = _rank_within_groups(box_index, key, n_boxes) < budget[box_index]
     box_index, is_corner, xy = box_index[keep], is_corner[keep], xy[keep]
     edge_normal, dist = edge_normal[keep], dist[keep]
 

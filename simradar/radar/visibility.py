@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from simradar.radar import fast, scatterers
 from simradar.world import Boxes
 
 _END_MARGIN_M = 0.05  # the ray stops this short of the point, so a blocker touching the point does not hide it
@@ -74,16 +75,22 @@ def hidden_by_vehicles(
     sensor_position_global_m: np.ndarray,
     vehicles: Boxes,
     ground_clearance_m: float = 0.0,
+    use_numba: bool = True,
 ) -> np.ndarray:
     """(M,) bool: the ray sensor -> point passes through the body of a vehicle other than its own (its BEV segment
     crosses the footprint, at heights that meet [ground_clearance_m, roof]).
 
     `own_vehicle_index` (M,) is the point's vehicle index into `vehicles`, or -1 for points not on a vehicle.
+    Compiled (`simradar.radar.fast`) when numba is installed and `use_numba`, else in numpy (the reference): the
+    same answer.
     """
     m = len(points_global_m)
     hidden = np.zeros(m, dtype=bool)
     if m == 0 or len(vehicles) == 0:
         return hidden
+    if use_numba and fast.AVAILABLE:
+        return fast.hidden_by_vehicles(points_global_m, own_vehicle_index, sensor_position_global_m, vehicles,
+                                       scatterers.footprint_corners(vehicles), ground_clearance_m, _END_MARGIN_M)
     pm, pv, t_in, t_out, _ = _footprint_crossings(points_global_m, own_vehicle_index, sensor_position_global_m,
                                                   vehicles)
     z_s = float(np.asarray(sensor_position_global_m, dtype=float)[2])

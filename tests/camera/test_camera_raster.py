@@ -96,3 +96,30 @@ def test_vectorised_and_per_face_fills_agree_inside_faces(distance_m, same_colou
     # The colours of details (windows, lights) come out the same on both paths but on the details' edges.
     same = ~differ & (a.instance > 0)
     assert np.mean(np.all(np.abs(a.rgb[same].astype(int) - b.rgb[same]) <= 1, axis=1)) > same_colour_share
+
+
+@pytest.mark.skipif(not raster.fast.AVAILABLE, reason="numba not installed")
+@pytest.mark.parametrize("small_px2", [raster.SMALL_AREA_PX2, 10**9])
+def test_compiled_small_face_fill_matches_the_numpy_pass_exactly(small_px2, monkeypatch):
+    """`fast.small_merge` against `_fill_small` on a highway (the usual split, then every unclipped face small, so
+    that near cars with their windows, wheels and lights go through it too): identical buffers, bit for bit."""
+    from camera_scenes import highway
+
+    monkeypatch.setattr(raster, "SMALL_AREA_PX2", small_px2)
+    snap = highway(n_vehicles=40, n_guardrail=200, seed=5)
+    captured = []
+    real = raster._fill_small
+    monkeypatch.setattr(raster, "_fill_small", lambda *a: captured.append(a) or real(*a))
+    render_frame(snap, CAM, np.random.default_rng(0), index_of(snap), use_numba=False)
+    polygons, idx, detail_row, colours, values, inverse_depth, rgb, instance = captured[0]
+    assert len(idx) > 200 and (detail_row[idx] >= 0).sum() > 20  # many faces, some of them with details
+    rng = np.random.default_rng(1)  # a non-empty buffer to test against: some pixels nearer than any face
+    start = (inverse_depth * rng.choice([0.0, 1.0, 1e3], inverse_depth.shape, p=[0.6, 0.3, 0.1])).astype(np.float32)
+    out = []
+    for fill in (real, raster._fill_small_compiled):
+        buffers = (start.copy(), np.zeros_like(rgb), np.zeros_like(instance))
+        fill(polygons, idx, detail_row, colours, values, *buffers)
+        out.append(buffers)
+    for reference, compiled in zip(*out):
+        np.testing.assert_array_equal(compiled, reference)
+    assert (out[0][2] > 0).sum() > 1000
