@@ -107,9 +107,11 @@ def generate_scene(root: Path, config: SimConfig, scene_index: int, registry: In
     `snapshots`: the scene's world at every `scene_plan(...).events()` time, already simulated (a sharded run's
     first pass); None simulates the traffic here."""
     from simradar.camera.render import render_frame
+    from simradar.heap import keep_freed_memory
     from simradar.lidar.model import simulate_sweep as simulate_lidar_sweep
     from simradar.radar.model import simulate_sweep
 
+    keep_freed_memory()  # the frame buffers' pages stay mapped from one frame to the next
     plan = scene_plan(config, scene_index)
     world = iter(snapshots) if snapshots is not None else None
     traffic = scene_traffic(config, scene_index) if world is None else None
