@@ -7,15 +7,19 @@ scene start). Each sweep goes lidar -> ego(t_sweep) -> global -> keyframe camera
 composed transform), so static points land where the camera sees them. With `move_with_boxes`, points inside an annotated box (the box
 taken back to the sweep time along its devkit velocity) are carried with that velocity to the camera time
 (translation only), as accumulating methods such as RC-PDA do. Per keyframe only the table walk is Python; every
-sweep is one vectorised transform, of the rows that two float32 plane tests (`_near_view`) leave of it: the camera
-sees about 1/8 of a 360-degree sweep, and the rows kept transform to the same bits as in the whole sweep.
+sweep is memory-mapped (`read_lidar_bin`), culled to the rows that four plane tests may keep in one compiled pass
+(`_near_view`: the camera sees about 1/8 of a 360-degree sweep, and not its lowest rings), and those rows go through
+one vectorised transform, to the same bits as in the whole sweep.
 """
 from __future__ import annotations
 
 import itertools
+import mmap
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
+import numba
 import numpy as np
 from nuscenes.nuscenes import NuScenes
 from scipy.spatial import cKDTree
@@ -48,15 +52,20 @@ class LidarBatch:
 
 
 def read_lidar_bin(path: str | Path) -> np.ndarray:
-    """(N, 5) float32 rows of a nuScenes `.pcd.bin` (x, y, z, intensity, ring; lidar frame)."""
+    """(N, 5) float32 rows of a nuScenes `.pcd.bin` (x, y, z, intensity, ring; lidar frame), read-only and
+    memory-mapped: the pages are the file cache's own, never copied (the array holds the map; unmapped with it)."""
     path = Path(path)
     try:
-        raw = np.fromfile(path, dtype="<f4")
+        with open(path, "rb") as f:
+            size = os.fstat(f.fileno()).st_size
+            if size % (4 * len(LIDAR_COLUMNS)):
+                raise StarVLMError(f"{path}: {size} bytes is not a whole number of 5-float32 lidar points")
+            if not size:
+                return np.zeros((0, len(LIDAR_COLUMNS)), dtype="<f4")
+            data = mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ)
     except OSError as exc:
         raise StarVLMError(f"{path}: lidar sweep not readable ({exc.strerror or exc})") from None
-    if raw.size % len(LIDAR_COLUMNS):
-        raise StarVLMError(f"{path}: {raw.size * 4} bytes is not a whole number of 5-float32 lidar points")
-    return raw.reshape(-1, len(LIDAR_COLUMNS))
+    return np.frombuffer(data, dtype="<f4").reshape(-1, len(LIDAR_COLUMNS))
 
 
 def _transform(m: np.ndarray, xyz: np.ndarray) -> np.ndarray:
@@ -91,20 +100,39 @@ def _carry_with_boxes(cam_m: np.ndarray, batch: KeyframeBatch, b: int, dt_to_sam
 
 
 def _near_view(raw: np.ndarray, cam_from_lidar: np.ndarray, intrinsic: np.ndarray, width_px: float,
-               reach_m: float) -> np.ndarray:
-    """The rows of a sweep (raw (P, 5) float32, lidar frame) that may lie within reach_m of the camera's horizontal
-    view: inside the planes through the camera and the image's left and right edges (which together also leave
-    out all but a sliver behind the camera), each plane one float32 matrix-vector product, with CULL_SLACK_M to
-    spare over the exact test. Whole rows are kept, so their x, y, z keep the file's memory layout and transform to
-    the same bits as in the full sweep."""
-    lo, hi = -intrinsic[0, 2] / intrinsic[0, 0], (width_px - intrinsic[0, 2]) / intrinsic[0, 0]
-    x_row, z_row = cam_from_lidar[0], cam_from_lidar[2]
-    planes = np.stack([x_row - hi * z_row, lo * z_row - x_row])  # plane . (x, y, z, 1) <= bound: in view
-    bound = (reach_m + CULL_SLACK_M - planes[:, 3]).astype(np.float32)
-    planes, xyz = planes[:, :3].astype(np.float32), raw[:, :3]
-    near = xyz @ planes[0] <= bound[0]
-    near &= xyz @ planes[1] <= bound[1]
-    return raw.compress(near, axis=0)
+               height_px: float, reach_m: float) -> np.ndarray:
+    """The rows of a sweep (raw (P, 5) float32, lidar frame) that may lie within reach_m of the camera's view:
+    inside the planes through the camera and the image's left, right, top and bottom edges (which together also
+    leave out everything behind the camera), with CULL_SLACK_M to spare over the exact test; one compiled pass over
+    the rows (`_rows_inside`), the plane sums in float64. Whole rows are copied, so their x, y, z transform to the
+    same bits as in the full sweep."""
+    k = intrinsic.astype(np.float64)
+    lo_u, hi_u = -k[0, 2] / k[0, 0], (width_px - k[0, 2]) / k[0, 0]
+    lo_v, hi_v = -k[1, 2] / k[1, 1], (height_px - k[1, 2]) / k[1, 1]
+    x_row, y_row, z_row = (cam_from_lidar[i].astype(np.float64) for i in range(3))
+    planes = np.stack([x_row - hi_u * z_row, lo_u * z_row - x_row,  # plane . (x, y, z, 1) <= bound: in view
+                       y_row - hi_v * z_row, lo_v * z_row - y_row])
+    bound = reach_m + CULL_SLACK_M - planes[:, 3]
+    return _rows_inside(raw, np.ascontiguousarray(planes[:, :3]), bound)
+
+
+@numba.njit(cache=True)
+def _rows_inside(raw: np.ndarray, planes: np.ndarray, bound: np.ndarray) -> np.ndarray:
+    """The rows of raw (P, C) whose x, y, z (columns 0-2) satisfy planes[j] . xyz <= bound[j] for every plane j,
+    in order (a view of a (P, C) buffer)."""
+    out = np.empty_like(raw)
+    kept = 0
+    for i in range(raw.shape[0]):
+        x, y, z = np.float64(raw[i, 0]), np.float64(raw[i, 1]), np.float64(raw[i, 2])
+        inside = True
+        for j in range(planes.shape[0]):
+            if x * planes[j, 0] + y * planes[j, 1] + z * planes[j, 2] > bound[j]:
+                inside = False
+                break
+        if inside:
+            out[kept] = raw[i]
+            kept += 1
+    return out[:kept]
 
 
 def _in_frustum(cam_m: np.ndarray, intrinsic: np.ndarray, width_px: float, height_px: float,
@@ -159,7 +187,7 @@ class LidarSource:
             intrinsic = batch.intrinsic[b].astype(np.float32)
             raw = read_lidar_bin(Path(self.nusc.dataroot) / sd["filename"])
             reach_m = CARRY_REACH_M if move_with_boxes else 0.0
-            xyz = _near_view(raw, cam_from_lidar[i], intrinsic, width, reach_m)[:, :3]  # float32, sensor frame
+            xyz = _near_view(raw, cam_from_lidar[i], intrinsic, width, height_px, reach_m)[:, :3]  # float32, sensor frame
             cam = _transform(cam_from_lidar[i], xyz)  # float32: ~10 um at 100 m
             z_ego = xyz @ ego_from_lidar[i, 2, :3].astype(np.float32) + np.float32(ego_from_lidar[i, 2, 3])
             if move_with_boxes:

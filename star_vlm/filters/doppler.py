@@ -6,6 +6,7 @@ on the radar -> point direction. A point on a box of unknown velocity (NaN: no n
 """
 from __future__ import annotations
 
+import numba
 import numpy as np
 
 from star_vlm.config import DopplerParams
@@ -20,23 +21,32 @@ def on_box_pairs(inputs: FilterInputs, margin_m: float) -> tuple[np.ndarray, np.
 def _on_box_pairs(inputs: FilterInputs, margin_m: float) -> tuple[np.ndarray, np.ndarray]:
     batch = inputs.batch
     point, box = inputs.box_pairs
-    rel = inputs.memo(("box_rel",), lambda: box_offsets_m(inputs))
     half = batch.ann_size_wlh_m / 2 + margin_m  # (A, 3) per box: width, length, height
     rot = batch.ann_rotation_global
     upright = (rot[:, 2, 0] == 0) & (rot[:, 2, 1] == 0)  # local x, y take nothing of global z: a turn in x-y
     reach_sq = (np.hypot(half[:, 0], half[:, 1]) * (1 + 1e-9) + 1e-9) ** 2  # the grown footprint's circumcircle
-    near = np.flatnonzero(~upright[box] | (rel[0] * rel[0] + rel[1] * rel[1] <= reach_sq[box]))  # tested exactly
-    point, box, rel = point[near], box[near], [r[near] for r in rel]
-    # box frame R^T (p - c), x along the length, y along the width; summed over the rows of R in order
-    local_x, local_y = ((rot[box, 0, i] * rel[0] + rot[box, 1, i] * rel[1]) + rot[box, 2, i] * rel[2] for i in (0, 1))
-    on = (np.abs(local_x) <= half[box, 1]) & (np.abs(local_y) <= half[box, 0])
+    on = _on_footprint(point, box, inputs.global_xyz_m, batch.ann_center_global_m, np.ascontiguousarray(rot), half,
+                       upright, reach_sq)
     return point[on], box[on]
 
 
-def box_offsets_m(inputs: FilterInputs) -> list[np.ndarray]:
-    """x, y, z of p - c (global frame) for each `box_pairs` (point, box), one component array at a time."""
-    point, box = inputs.box_pairs
-    return [inputs.global_xyz_m[point, j] - inputs.batch.ann_center_global_m[box, j] for j in range(3)]
+@numba.njit(cache=True)
+def _on_footprint(point: np.ndarray, box: np.ndarray, xyz: np.ndarray, centre: np.ndarray, rot: np.ndarray,
+                  half: np.ndarray, upright: np.ndarray, reach_sq: np.ndarray) -> np.ndarray:
+    """(Q,) bool per (point, box) pair: the point (global xyz) inside the box's grown footprint half (width,
+    length) in the box frame R^T (p - c), x along the length, y along the width (the sums over the rows of R in
+    order, no fast-math); an upright box only where p - c lies within the footprint's circumcircle (reach_sq)."""
+    on = np.zeros(len(point), np.bool_)
+    for q in range(len(point)):
+        i, b = point[q], box[q]
+        rx, ry = xyz[i, 0] - centre[b, 0], xyz[i, 1] - centre[b, 1]
+        if upright[b] and not rx * rx + ry * ry <= reach_sq[b]:
+            continue
+        rz = xyz[i, 2] - centre[b, 2]
+        local_x = (rot[b, 0, 0] * rx + rot[b, 1, 0] * ry) + rot[b, 2, 0] * rz
+        local_y = (rot[b, 0, 1] * rx + rot[b, 1, 1] * ry) + rot[b, 2, 1] * rz
+        on[q] = abs(local_x) <= half[b, 1] and abs(local_y) <= half[b, 0]
+    return on
 
 
 def doppler_keep(inputs: FilterInputs, params: DopplerParams) -> np.ndarray:

@@ -23,11 +23,14 @@ growing with range (at any height). A point is kept only if
   standing on the ground, nearer than the point by a self-shadow margin (`shadow_margin_m`; on a line-like lidar
   surface off boxes, the radar's errors carried along the ray at the surface's incidence,
   `sight.self_shadow_margin_m`); the image's top and bottom edges bound the view.
-Batched over keyframes: k-d trees and bearing bins in the ground plane with keyframes side by side, reductions with
-`np.minimum.at` / `np.maximum.at`; per keyframe only the table walk of the sweep readers is Python.
+Batched over keyframes: grid-cell pair searches (`nearby.ball_pairs`) and bearing bins in the ground plane with
+keyframes side by side, reductions with `np.minimum.at` / `np.maximum.at`, the per-point loops compiled (numba, no
+fast-math: the same bits as their numpy references, tests/filters/test_compiled_paths.py); per keyframe only the table
+walk of the sweep readers is Python.
 """
 from __future__ import annotations
 
+import numba
 import numpy as np
 
 from star_vlm.config import LidarSurfaceParams
@@ -38,7 +41,7 @@ from star_vlm.filters.inputs import FilterInputs
 from star_vlm.filters.lidar_rules import GROUND_HEIGHT_M
 from star_vlm.filters.nearby import ball_pairs
 from star_vlm.filters.sight import (
-    KEYFRAME_SHIFT_M, beyond_lidar_reach, ground_plane_xy, lowest_seen_height_boxes,
+    KEYFRAME_SHIFT_M, beyond_lidar_reach, ground_plane_axes, ground_plane_xy, lowest_seen_height_boxes,
     lowest_seen_height_lidar, own_box, own_box_entry_m, seen_share, self_shadow_margin_m, stays_in_image,
     surface_incidence,
 )
@@ -51,6 +54,31 @@ def lidar_camera_xyz_m(lidar: LidarBatch, intrinsic: np.ndarray, rows: np.ndarra
     b, u, v, depth = lidar.keyframe[rows], lidar.uv_px[rows, 0], lidar.uv_px[rows, 1], lidar.depth_m[rows]
     return np.column_stack([((k_inv[3 * i][b] * u + k_inv[3 * i + 1][b] * v) + k_inv[3 * i + 2][b] * 1.0) * depth
                             for i in range(3)])
+
+
+def lidar_ground_xy(lidar: LidarBatch, intrinsic: np.ndarray, camera_from_global: np.ndarray,
+                    rows: np.ndarray) -> np.ndarray:
+    """(R, 2) `sight.ground_plane_xy` of `lidar_camera_xyz_m(lidar, intrinsic, rows)`, keyframes side by side: the
+    same arithmetic in one compiled pass over the rows (no fast-math: the same bits; tests/filters check it)."""
+    k_inv = np.ascontiguousarray(np.linalg.inv(intrinsic).reshape(-1, 9))  # (B, 9): entry (i, j) of each K^-1
+    forward, side = ground_plane_axes(camera_from_global)
+    return _ground_xy(np.asarray(rows, dtype=np.int64), lidar.keyframe, lidar.uv_px, lidar.depth_m, k_inv, forward,
+                      side, KEYFRAME_SHIFT_M)
+
+
+@numba.njit(cache=True)
+def _ground_xy(rows: np.ndarray, keyframe: np.ndarray, uv_px: np.ndarray, depth_m: np.ndarray, k_inv: np.ndarray,
+               forward: np.ndarray, side: np.ndarray, shift_m: float) -> np.ndarray:
+    out = np.empty((len(rows), 2))
+    for i in range(len(rows)):
+        r = rows[i]
+        b, u, v, depth = keyframe[r], uv_px[r, 0], uv_px[r, 1], depth_m[r]
+        p0 = ((k_inv[b, 0] * u + k_inv[b, 1] * v) + k_inv[b, 2] * 1.0) * depth
+        p1 = ((k_inv[b, 3] * u + k_inv[b, 4] * v) + k_inv[b, 5] * 1.0) * depth
+        p2 = ((k_inv[b, 6] * u + k_inv[b, 7] * v) + k_inv[b, 8] * 1.0) * depth
+        out[i, 0] = ((p0 * forward[b, 0] + p1 * forward[b, 1]) + p2 * forward[b, 2]) + b * shift_m
+        out[i, 1] = (p0 * side[b, 0] + p1 * side[b, 1]) + p2 * side[b, 2]
+    return out
 
 
 def camera_visible(lidar: LidarBatch, occluder: np.ndarray, which: np.ndarray, image_size_px: np.ndarray,
@@ -139,8 +167,7 @@ def lidar_surface_keep(inputs: FilterInputs, p: LidarSurfaceParams) -> np.ndarra
         return np.zeros(n, dtype=bool)
     batch = inputs.batch
     solid = np.flatnonzero(lidar.height_ego_m >= GROUND_HEIGHT_M)
-    lidar_xy = ground_plane_xy(lidar_camera_xyz_m(lidar, batch.intrinsic, solid), lidar.keyframe[solid],
-                               batch.camera_from_global)
+    lidar_xy = lidar_ground_xy(lidar, batch.intrinsic, batch.camera_from_global, solid)
     point_xy = ground_plane_xy(inputs.camera_xyz_m, inputs.keyframe, batch.camera_from_global)
     radius = np.minimum(p.bev_radius_m + p.bev_radius_per_m * inputs.range_m, p.bev_radius_max_m)
     owner, hit = ball_pairs(lidar_xy, point_xy, radius)

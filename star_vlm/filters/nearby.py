@@ -1,6 +1,7 @@
 """`rows_near`: the rows of a large 2-D point set (projected lidar points of a batch) that can lie within a search
-reach of some query point (radar points), found by grid cells, so that the k-d trees of the lidar filters are built
-on those rows only instead of on every lidar point of the batch; `ball_pairs`: the pairs within a radius, so.
+reach of some query point (radar points), found by grid cells, so that the k-d tree of `lidar_neighbours` is built
+on those rows only instead of on every lidar point of the batch; `ball_pairs`: the pairs within a radius, found by
+the same grid cells in one compiled pass (`ball_pairs_tree`, a k-d tree of the `rows_near` rows, is its reference).
 
 A point within `reach` of a query (Euclidean or maximum norm) lies in the query's grid cell (side >= reach) or in
 one of the 8 around it; the rows of those cells are a superset of the rows any search within `reach` returns, so a
@@ -12,6 +13,7 @@ from __future__ import annotations
 
 import itertools
 
+import numba
 import numpy as np
 from scipy.spatial import cKDTree
 
@@ -54,9 +56,83 @@ def rows_near(points: np.ndarray, queries: np.ndarray, reach: float) -> np.ndarr
 def ball_pairs(points: np.ndarray, queries: np.ndarray, radius: np.ndarray | float,
                p: float = 2.0) -> tuple[np.ndarray, np.ndarray]:
     """(query row, point row) of every pair within `radius` (per query row or one value) in the Minkowski p-norm
-    (2 or inf), by query row, point rows ascending: one k-d tree of the `rows_near` points. The maximum norm is
-    searched as the Euclidean ball around it (scipy's maximum-norm search is about 3x slower), then tested exactly:
-    max |difference| <= radius, the comparison scipy makes."""
+    (2 or inf), by query row, point rows ascending. One compiled pass over the points (`_cell_pairs`): each looks
+    up its grid cell (side >= the largest radius) in a hash table of the cells the queries and their 8 neighbours
+    occupy, and is tested against those queries exactly as scipy's k-d tree tests a point: 2-norm (dx dx + dy dy)
+    <= r r, maximum norm max(|dx|, |dy|) <= r (`ball_pairs_tree`, the k-d tree reference, gives the same pairs)."""
+    if p not in (2.0, np.inf):
+        raise ValueError(f"ball_pairs: p = {p}; valid: 2, inf")
+    radius = np.ascontiguousarray(np.broadcast_to(np.asarray(radius, dtype=np.float64), (len(queries),)))
+    if not len(points) or not len(queries):
+        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+    per_m = 1.0 / (float(radius.max()) * CELL_SPARE + 1e-9)  # cells per unit, as `rows_near`
+    bits = max(4, int(np.ceil(np.log2(len(queries) * len(_AROUND) * 2))))  # hash table at most half full
+    return _cell_pairs(np.ascontiguousarray(points, dtype=np.float64), np.ascontiguousarray(queries, dtype=np.float64),
+                       radius, per_m, bits, p == np.inf)
+
+
+@numba.njit(cache=True)
+def _cell_slot(cx: int, cy: int, bits: int) -> int:
+    mixed = np.uint64(cx) * np.uint64(0x9E3779B97F4A7C15) + np.uint64(cy) * np.uint64(0xC2B2AE3D27D4EB4F)
+    return np.int64(mixed >> np.uint64(64 - bits))
+
+
+@numba.njit(cache=True)
+def _cell_pairs(points: np.ndarray, queries: np.ndarray, radius: np.ndarray, per_m: float, bits: int,
+                max_norm: bool) -> tuple[np.ndarray, np.ndarray]:
+    """`ball_pairs` of float64 points (P, 2) and queries (Q, 2), radius (Q,); cells are floor(x per_m)."""
+    size = 1 << bits
+    mask = size - 1
+    cell_x, cell_y = np.zeros(size, np.int64), np.zeros(size, np.int64)
+    head = np.full(size, -1, np.int64)  # slot -> first entry of its cell's queries; -1: empty slot
+    entry_query, entry_next = np.empty(9 * len(queries), np.int64), np.empty(9 * len(queries), np.int64)
+    entries = 0
+    for q in range(len(queries)):  # each query in its cell and the 8 around it (linear probing)
+        qx, qy = np.int64(np.floor(queries[q, 0] * per_m)), np.int64(np.floor(queries[q, 1] * per_m))
+        for du in range(-1, 2):
+            for dv in range(-1, 2):
+                cx, cy = qx + du, qy + dv
+                slot = _cell_slot(cx, cy, bits)
+                while head[slot] >= 0 and (cell_x[slot] != cx or cell_y[slot] != cy):
+                    slot = (slot + 1) & mask
+                cell_x[slot], cell_y[slot] = cx, cy
+                entry_query[entries], entry_next[entries] = q, head[slot]
+                head[slot] = entries
+                entries += 1
+    count = np.zeros(len(queries) + 1, np.int64)
+    query_row, point_row = np.empty(0, np.int64), np.empty(0, np.int64)
+    for sweep in range(2):  # count the pairs per query, then place them: by query, point rows ascending
+        for i in range(len(points)):
+            cx, cy = np.int64(np.floor(points[i, 0] * per_m)), np.int64(np.floor(points[i, 1] * per_m))
+            slot = _cell_slot(cx, cy, bits)
+            while head[slot] >= 0 and (cell_x[slot] != cx or cell_y[slot] != cy):
+                slot = (slot + 1) & mask
+            e = head[slot]
+            while e >= 0:
+                q = entry_query[e]
+                dx, dy = points[i, 0] - queries[q, 0], points[i, 1] - queries[q, 1]
+                if max_norm:
+                    inside = max(abs(dx), abs(dy)) <= radius[q]
+                else:
+                    inside = dx * dx + dy * dy <= radius[q] * radius[q]
+                if inside:
+                    if sweep == 0:
+                        count[q + 1] += 1
+                    else:
+                        query_row[count[q]], point_row[count[q]] = q, i
+                        count[q] += 1
+                e = entry_next[e]
+        if sweep == 0:
+            count = np.cumsum(count)
+            query_row, point_row = np.empty(count[-1], np.int64), np.empty(count[-1], np.int64)
+    return query_row, point_row
+
+
+def ball_pairs_tree(points: np.ndarray, queries: np.ndarray, radius: np.ndarray | float,
+                    p: float = 2.0) -> tuple[np.ndarray, np.ndarray]:
+    """The k-d tree reference of `ball_pairs` (tests): one k-d tree of the `rows_near` points. The maximum norm is
+    searched as the Euclidean ball around it, then tested exactly: max |difference| <= radius, the comparison
+    scipy makes."""
     if p not in (2.0, np.inf):
         raise ValueError(f"ball_pairs: p = {p}; valid: 2, inf")
     reach = float(np.max(radius, initial=0.0))

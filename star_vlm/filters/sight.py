@@ -19,6 +19,7 @@ The seen share of the surface is the part of its height band between that lowest
 """
 from __future__ import annotations
 
+import numba
 import numpy as np
 
 from star_vlm.filters.boxes import bearing_cone_hits, slab_interval
@@ -32,13 +33,19 @@ LINE_VARIANCE_RATIO = 4.0  # a surface is line-like (wall, barrier row, kerb) wh
 #                            variance along their main axis is at least this many times that across it (std ratio 2)
 
 
-def ground_plane_xy(xyz_camera_m: np.ndarray, keyframe: np.ndarray, camera_from_global: np.ndarray) -> np.ndarray:
-    """(N, 2) coordinates in the ground plane (orthogonal to global up, seen in each keyframe camera: forward,
-    side), keyframes shifted side by side."""
+def ground_plane_axes(camera_from_global: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(B, 3) forward and (B, 3) side unit axes of the ground plane (orthogonal to global up) in each keyframe
+    camera frame."""
     up = camera_from_global[:, :3, 2]  # global z in each camera frame
     forward = np.array([0.0, 0.0, 1.0]) - up[:, 2:3] * up
     forward /= np.linalg.norm(forward, axis=1, keepdims=True)
-    side = np.cross(up, forward)
+    return forward, np.cross(up, forward)
+
+
+def ground_plane_xy(xyz_camera_m: np.ndarray, keyframe: np.ndarray, camera_from_global: np.ndarray) -> np.ndarray:
+    """(N, 2) coordinates in the ground plane (orthogonal to global up, seen in each keyframe camera: forward,
+    side), keyframes shifted side by side."""
+    forward, side = ground_plane_axes(camera_from_global)
     p = [xyz_camera_m[:, j] for j in range(3)]
     dot = lambda axis: (p[0] * axis[keyframe, 0] + p[1] * axis[keyframe, 1]) + p[2] * axis[keyframe, 2]  # noqa: E731
     return np.column_stack([dot(forward) + keyframe * KEYFRAME_SHIFT_M, dot(side)])
@@ -108,31 +115,58 @@ def lowest_seen_height_lidar(keyframe: np.ndarray, point_xy: np.ndarray, nearer_
     higher (the next ring up passed over it): h + d tan(ring_spacing_deg). That top hides, at the point's distance
     L, every height below h_cam + L (top - h_cam) / d: the camera's horizon over the occluders. The occluders of
     a ray are the lidar points in its bearing bin (`bearing_bin_deg`) and the two beside it, within reach_m of the
-    camera: per bin a running maximum of (top - h_cam) / d over distance, looked up by binary search, no loop over
-    points."""
+    camera. One compiled pass (`_lowest_seen_in_bins`) buckets those lidar points by bin and takes, per ray and bin,
+    the maximum of (top - h_cam) / d over the points whose key bin x 1e6 + d is at most bin x 1e6 + the ray's
+    nearer_than_m (capped at 9e5 m): the same keys, and so the same values, as the sorted reference
+    (`lowest_seen_height_lidar_sorted`)."""
     out = np.full(len(keyframe), -np.inf)
     if not len(keyframe) or not len(lidar_xy):
         return out
     length, point_group = _bearing_bins(point_xy, keyframe, bearing_bin_deg)
-    asked = np.unique(np.concatenate([point_group - 1, point_group, point_group + 1]))
     distance, group = _bearing_bins(lidar_xy, lidar_keyframe, bearing_bin_deg)
-    near = (distance > 0) & (distance <= reach_m) & np.isin(group, asked)  # only the bins some ray looks through
-    group, distance = group[near], distance[near]
-    if not len(group):
-        return out
-    top = lidar_height_m[near] + distance * np.tan(np.radians(ring_spacing_deg))
-    slope = (top - camera_height[lidar_keyframe[near]]) / distance
-    order = np.lexsort((distance, group))
-    group, distance, slope = group[order], distance[order], slope[order]
-    running = _segment_cummax(slope, np.searchsorted(group, group, side="left"))  # per bin, nearest first
-    h_cam = camera_height[keyframe]
-    key_all = group.astype(np.float64) * 1.0e6 + distance  # distances < 1e6 m: one sorted key for group + distance
-    for offset in (-1, 0, 1):
-        g = point_group + offset
-        pos = np.searchsorted(key_all, g * 1.0e6 + np.minimum(nearer_than_m, 9.0e5), side="right") - 1
-        valid = (pos >= 0) & (group[np.maximum(pos, 0)] == g)
-        value = np.where(valid, running[np.maximum(pos, 0)], -np.inf)
-        out = np.maximum(out, np.where(valid, h_cam + length * value, -np.inf))
+    groups = max(int(group.max(initial=0)), int(point_group.max(initial=0))) + 2
+    return _lowest_seen_in_bins(point_group, length, np.asarray(nearer_than_m, dtype=np.float64),
+                                camera_height[keyframe], group, distance, np.asarray(lidar_height_m, dtype=np.float64),
+                                camera_height[lidar_keyframe], float(np.tan(np.radians(ring_spacing_deg))),
+                                float(reach_m), groups)
+
+
+@numba.njit(cache=True)
+def _lowest_seen_in_bins(point_group: np.ndarray, length: np.ndarray, nearer_than_m: np.ndarray, h_cam: np.ndarray,
+                         group: np.ndarray, distance: np.ndarray, height: np.ndarray, lidar_h_cam: np.ndarray,
+                         tan_ring: float, reach_m: float, groups: int) -> np.ndarray:
+    """`lowest_seen_height_lidar` after the bearing bins: rays (point_group, length, nearer_than_m, h_cam) and lidar
+    points (group, distance, height, lidar_h_cam: their keyframe camera's height) in bins 0..groups-1."""
+    start = np.zeros(groups + 1, np.int64)
+    for i in range(len(group)):
+        if distance[i] > 0 and distance[i] <= reach_m:
+            start[group[i] + 1] += 1
+    start = np.cumsum(start)
+    member, fill = np.empty(start[-1], np.int64), start[:-1].copy()
+    for i in range(len(group)):
+        if distance[i] > 0 and distance[i] <= reach_m:
+            member[fill[group[i]]] = i
+            fill[group[i]] += 1
+    out = np.full(len(point_group), -np.inf)
+    for q in range(len(point_group)):
+        limit = nearer_than_m[q] if nearer_than_m[q] < 9.0e5 else 9.0e5
+        for g in range(point_group[q] - 1, point_group[q] + 2):
+            if g < 0 or g >= groups:
+                continue
+            key = g * 1.0e6 + limit
+            best, found = -np.inf, False
+            for j in range(start[g], start[g + 1]):
+                i = member[j]
+                if g * 1.0e6 + distance[i] <= key:
+                    slope = ((height[i] + distance[i] * tan_ring) - lidar_h_cam[i]) / distance[i]
+                    if slope > best or slope != slope:  # NaN propagates, as np.maximum
+                        if best == best:
+                            best = slope
+                    found = True
+            if found:
+                bound = h_cam[q] + length[q] * best
+                if (bound > out[q] or bound != bound) and out[q] == out[q]:
+                    out[q] = bound
     return out
 
 
@@ -266,3 +300,35 @@ def stays_in_image(inputs: FilterInputs, own: np.ndarray, offset_s: float) -> np
         out[rows] &= (cam[:, 2] > 0) & (u >= 0) & (u < size[:, 0]) & (v >= 0) & (v < size[:, 1])
     return out
 
+
+def lowest_seen_height_lidar_sorted(keyframe: np.ndarray, point_xy: np.ndarray, nearer_than_m: np.ndarray,
+                                    lidar_keyframe: np.ndarray, lidar_xy: np.ndarray, lidar_height_m: np.ndarray,
+                                    camera_height: np.ndarray, bearing_bin_deg: float, reach_m: float,
+                                    ring_spacing_deg: float) -> np.ndarray:
+    """The sorted reference of `lowest_seen_height_lidar` (tests): the lidar points of the bins some ray looks
+    through sorted by bin and distance, a running maximum of the slope per bin, looked up by binary search on one
+    key per point (bin x 1e6 + distance)."""
+    out = np.full(len(keyframe), -np.inf)
+    if not len(keyframe) or not len(lidar_xy):
+        return out
+    length, point_group = _bearing_bins(point_xy, keyframe, bearing_bin_deg)
+    asked = np.unique(np.concatenate([point_group - 1, point_group, point_group + 1]))
+    distance, group = _bearing_bins(lidar_xy, lidar_keyframe, bearing_bin_deg)
+    near = (distance > 0) & (distance <= reach_m) & np.isin(group, asked)  # only the bins some ray looks through
+    group, distance = group[near], distance[near]
+    if not len(group):
+        return out
+    top = lidar_height_m[near] + distance * np.tan(np.radians(ring_spacing_deg))
+    slope = (top - camera_height[lidar_keyframe[near]]) / distance
+    order = np.lexsort((distance, group))
+    group, distance, slope = group[order], distance[order], slope[order]
+    running = _segment_cummax(slope, np.searchsorted(group, group, side="left"))  # per bin, nearest first
+    h_cam = camera_height[keyframe]
+    key_all = group.astype(np.float64) * 1.0e6 + distance  # distances < 1e6 m: one sorted key for group + distance
+    for offset in (-1, 0, 1):
+        g = point_group + offset
+        pos = np.searchsorted(key_all, g * 1.0e6 + np.minimum(nearer_than_m, 9.0e5), side="right") - 1
+        valid = (pos >= 0) & (group[np.maximum(pos, 0)] == g)
+        value = np.where(valid, running[np.maximum(pos, 0)], -np.inf)
+        out = np.maximum(out, np.where(valid, h_cam + length * value, -np.inf))
+    return out

@@ -84,14 +84,15 @@ def test_the_sweep_pre_cull_keeps_every_point_the_exact_view_test_keeps(reach_m)
     cam_from_lidar = np.array([[-np.sin(yaw), np.cos(yaw), 0.0, 0.3], [0.0, 0.0, -1.0, 1.2],
                                [np.cos(yaw), np.sin(yaw), 0.0, -0.5], [0.0, 0.0, 0.0, 1.0]], dtype=np.float32)
     intrinsic = np.array([[1266.4, 0.0, 816.3], [0.0, 1266.4, 491.5], [0.0, 0.0, 1.0]], dtype=np.float32)
-    kept = lidar_module._near_view(raw, cam_from_lidar, intrinsic, 1600.0, reach_m)
+    kept = lidar_module._near_view(raw, cam_from_lidar, intrinsic, 1600.0, 900.0, reach_m)
     cam = lidar_module._transform(cam_from_lidar, raw[:, :3])
     if reach_m:
         want = lidar_module._in_frustum(cam, intrinsic, 1600.0, 900.0, reach_m)
     else:
         front = cam[:, 2] > lidar_module.MIN_DEPTH_M
         u = (cam[:, 0] * intrinsic[0, 0] + cam[:, 2] * intrinsic[0, 2]) / np.where(front, cam[:, 2], 1.0)
-        want = front & (u >= 0) & (u < 1600.0)
+        v = (cam[:, 1] * intrinsic[1, 1] + cam[:, 2] * intrinsic[1, 2]) / np.where(front, cam[:, 2], 1.0)
+        want = front & (u >= 0) & (u < 1600.0) & (v >= 0) & (v < 900.0)
     rows = {r.tobytes() for r in kept}
     assert all(r.tobytes() in rows for r in raw[want]) and want.sum() > 1000
     assert len(kept) < 0.5 * len(raw)  # the points behind and beside the camera are gone
