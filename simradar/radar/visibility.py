@@ -137,8 +137,9 @@ def underbody_path_loss_db(
     bottom = top - vehicles.size_wlh_m[pv, 2] + ground_clearance_m
     blocked = _meets_body(z_in, z_out, bottom, top) | _meets_body(-z_in, -z_out, bottom, top)
     tan_elevation = (z_s + z_p) / np.maximum(length_m[pm], 1e-9)
-    with np.errstate(divide="ignore"):
-        bounces = np.maximum(1.0, (t_out - t_in) * length_m[pm] * tan_elevation / ground_clearance_m)
+    passage_m = (t_out - t_in) * length_m[pm]
+    bounces = (np.maximum(1.0, passage_m * tan_elevation / ground_clearance_m) if ground_clearance_m > 0
+               else np.full(len(pm), np.inf))
     guided_db = np.where(blocked, bounces * bounce_db, 0.0)
     np.add.at(one_way_db, pm, guided_db)
     return 2.0 * one_way_db
