@@ -7,13 +7,15 @@ Measured in one run:
              the two datasets must be byte-identical (checked). From W = 1: the cost of one simulated hour on one
              core, CPU seconds x 3600 / simulated seconds (docs/SCALE.md).
   bench      `star-vlm bench DATAROOT --workers W` on the generated dataset, W = 1 then 2 (goal >= 1.7x), where
-             star-vlm bench has --workers
+             star-vlm bench has --workers; with --bench-copies K on its scenes copied K times under new tokens
+             (benchmarks/scale_tables.py: the copies read the same files), so that the per-process start-up (about
+             4 s of imports) weighs as little as in a large run; the two runs' QA files must be identical (checked)
   merge      `simradar.export.dataset.assemble` (tables, tokens, chains, truth lists from the fragments) over the
              first k scenes of the generated dataset, k = 1, 2, 4, ... S, best of 3: its seconds per scene say
              how it grows (a line through the points: fixed cost + cost per scene)
 The machine may be shared: the load average before and after is recorded, and each comparison runs back to back.
 
-    python benchmarks/bench_scale.py [--scenes 4] [--seconds 3] [--config CFG] [--out result.json]
+    python benchmarks/bench_scale.py [--scenes 4] [--seconds 3] [--bench-copies 1] [--config CFG] [--out result.json]
 """
 from __future__ import annotations
 
@@ -32,6 +34,7 @@ import numpy as np
 
 import simradar
 from simradar.config import DEFAULT_CONFIG, load_sim_config
+from scale_tables import replicate_scenes
 from simradar.export.dataset import assemble
 
 BENCH_SCHEMA_VERSION = 1
@@ -119,7 +122,12 @@ def bench_runs(dataroot: Path, work: Path) -> dict | None:
         cmd = [sys.executable, "-m", "star_vlm.cli", "bench", str(dataroot), "--version", "v1.0-sim", "--out",
                str(work / f"bench-w{workers}"), "--workers", str(workers), "--no-progress"]
         out[workers] = _run(cmd)
-    return {"workers_1": out[1], "workers_2": out[2], "speedup": out[1]["wall_s"] / out[2]["wall_s"]}
+    qa = [{p.name: hashlib.sha256(p.read_bytes()).hexdigest() for p in sorted((work / f"bench-w{w}").glob("*.jsonl"))}
+          for w in (1, 2)]
+    if qa[0] != qa[1]:
+        raise SystemExit("bench_scale: star-vlm bench wrote different QA files with 1 and 2 workers")
+    return {"workers_1": out[1], "workers_2": out[2], "speedup": out[1]["wall_s"] / out[2]["wall_s"],
+            "identical": True}
 
 
 def merge_scaling(dataroot: Path, config_path: Path, scenes: int, seconds: float, work: Path) -> dict:
@@ -149,6 +157,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--scenes", type=int, default=4, help="scenes per generate run (even: 2 workers share)")
     parser.add_argument("--seconds", type=float, default=3.0, help="scene length, s")
     parser.add_argument("--no-bench", action="store_true", help="skip the star-vlm bench runs")
+    parser.add_argument("--bench-copies", type=int, default=1,
+                        help="bench the generated scenes copied this many times (new tokens, the same files)")
     parser.add_argument("--out", type=Path, help="also write the result as JSON here")
     args = parser.parse_args(argv)
 
@@ -156,7 +166,10 @@ def main(argv: list[str] | None = None) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)
         generate = generate_runs(args.config, args.scenes, args.seconds, work)
-        bench = None if args.no_bench else bench_runs(work / "sim-w1", work)
+        bench_root = work / "sim-w1"
+        if args.bench_copies > 1:
+            bench_root = replicate_scenes(bench_root, "v1.0-sim", work / "bench-root", args.bench_copies)
+        bench = None if args.no_bench else bench_runs(bench_root, work)
         merge = merge_scaling(work / "sim-w1", args.config, args.scenes, args.seconds, work)
     result = {
         "benchmark": "bench_scale",
@@ -167,6 +180,7 @@ def main(argv: list[str] | None = None) -> int:
         "load_average_before": list(load_before),
         "load_average_after": list(os.getloadavg()),
         "generate": generate,
+        "bench_copies": args.bench_copies,
         "bench": bench,
         "merge": merge,
     }
@@ -179,7 +193,7 @@ def main(argv: list[str] | None = None) -> int:
           f"{'met' if g['speedup'] >= GOAL_GENERATE_SPEEDUP else 'NOT met'}; byte-identical outputs")
     print(f"one simulated hour costs {g['core_hours_per_simulated_hour']:.1f} core-hours (CPU of the 1-worker run)")
     if bench is not None:
-        print(f"star-vlm bench: 1 worker {bench['workers_1']['wall_s']:.1f} s, 2 workers "
+        print(f"star-vlm bench ({args.bench_copies} x the scenes): 1 worker {bench['workers_1']['wall_s']:.1f} s, 2 workers "
               f"{bench['workers_2']['wall_s']:.1f} s: speed-up {bench['speedup']:.2f}x (goal >= "
               f"{GOAL_BENCH_SPEEDUP}x): {'met' if bench['speedup'] >= GOAL_BENCH_SPEEDUP else 'NOT met'}")
     points = ", ".join(f"{p['scenes']}: {1e3 * p['seconds']:.0f} ms" for p in merge["points"])
