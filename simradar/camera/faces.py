@@ -10,12 +10,12 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-import weakref
 from dataclasses import dataclass
 
 import numpy as np
 
 from simradar.geometry import RigidTransform
+from simradar.object_cache import once_per_object
 from simradar.world import Boxes
 
 FRONT, REAR, LEFT, RIGHT, TOP, BOTTOM = range(6)
@@ -137,22 +137,14 @@ def glued_faces(boxes: Boxes, geometry: BoxFaceGeometry, tol_m: float = 1e-6) ->
     return np.concatenate([glued.reshape(n, 4), np.zeros((n, 2), bool)], axis=1)
 
 
-# Geometry of static Boxes (a scene's scenery), computed once per object while it is alive.
-_STATIC: dict[int, tuple[weakref.ref, BoxFaceGeometry]] = {}
-
-
+@once_per_object
 def cached_box_face_geometry(boxes: Boxes) -> BoxFaceGeometry:
-    """`box_face_geometry(boxes)` for boxes that never change (static scenery), their glued faces closed, cached
-    while `boxes` is alive."""
-    key = id(boxes)
-    hit = _STATIC.get(key)
-    if hit is not None and hit[0]() is boxes:
-        return hit[1]
+    """`box_face_geometry(boxes)` for boxes that never change (static scenery), their glued faces closed, once per
+    Boxes object (read-only)."""
     geometry = box_face_geometry(boxes)
     geometry = dataclasses.replace(geometry, open_face=~glued_faces(boxes, geometry))
     for f in BoxFaceGeometry.__dataclass_fields__:
         getattr(geometry, f).flags.writeable = False
-    _STATIC[key] = (weakref.ref(boxes, lambda _ref, key=key: _STATIC.pop(key, None)), geometry)
     return geometry
 
 

@@ -1,7 +1,6 @@
 """Road surface and lane markings on the ground plane (global z = 0), as pixel masks of one camera frame."""
 from __future__ import annotations
 
-import weakref
 
 import cv2
 import numpy as np
@@ -9,6 +8,7 @@ import numpy as np
 from simradar.camera.pinhole import clip_polygon_near
 from simradar.camera.raster import SHIFT_BITS, project_polygon
 from simradar.geometry import RigidTransform
+from simradar.object_cache import once_per_object
 from simradar.world import LaneMarking, RoadGeometry
 
 MAX_PIECE_M = 5.0  # markings are cut into pieces at most this long, so that far ones can be dropped
@@ -45,19 +45,11 @@ def marking_quads_global(marking: LaneMarking) -> np.ndarray:
     return np.concatenate([quad, np.zeros((*quad.shape[:2], 1))], axis=-1)
 
 
-# Quads of each marking, computed once per LaneMarking object (road geometry is shared by a scene's snapshots).
-_QUADS: dict[int, tuple[weakref.ref, np.ndarray]] = {}
-
-
+@once_per_object
 def cached_marking_quads(marking: LaneMarking) -> np.ndarray:
-    """`marking_quads_global(marking)`, cached while `marking` is alive (read-only result)."""
-    key = id(marking)
-    hit = _QUADS.get(key)
-    if hit is not None and hit[0]() is marking:
-        return hit[1]
+    """`marking_quads_global(marking)`, once per LaneMarking object (read-only; a scene's snapshots share its road)."""
     quads = marking_quads_global(marking)
     quads.flags.writeable = False
-    _QUADS[key] = (weakref.ref(marking, lambda _ref, key=key: _QUADS.pop(key, None)), quads)
     return quads
 
 
@@ -95,22 +87,15 @@ def road_mask(
     return mask
 
 
-# All marking quads of a road and the marking each belongs to, once per RoadGeometry object.
-_ROAD_QUADS: dict[int, tuple[weakref.ref, np.ndarray, np.ndarray]] = {}
-
-
+@once_per_object
 def _road_marking_quads(road: RoadGeometry) -> tuple[np.ndarray, np.ndarray]:
-    """(Q, 4, 3) painted quads of all of `road`'s markings and (Q,) the index of the marking of each (ascending)."""
-    key = id(road)
-    hit = _ROAD_QUADS.get(key)
-    if hit is not None and hit[0]() is road:
-        return hit[1], hit[2]
+    """(Q, 4, 3) painted quads of all of `road`'s markings and (Q,) the index of the marking of each (ascending),
+    once per RoadGeometry object."""
     parts = [cached_marking_quads(m) for m in road.markings]
     quads = np.concatenate(parts) if parts else np.zeros((0, 4, 3))
     owner = np.repeat(np.arange(len(parts)), [len(p) for p in parts])
     for a in (quads, owner):
         a.flags.writeable = False
-    _ROAD_QUADS[key] = (weakref.ref(road, lambda _ref, key=key: _ROAD_QUADS.pop(key, None)), quads, owner)
     return quads, owner
 
 

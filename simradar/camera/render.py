@@ -11,7 +11,6 @@ when numba is installed, else with numpy/OpenCV, the reference (`use_numba=False
 """
 from __future__ import annotations
 
-import weakref
 from collections.abc import Mapping
 from dataclasses import dataclass
 
@@ -27,6 +26,7 @@ from simradar.camera.texture import add_ground_grain, grain_levels
 from simradar.camera.pinhole import camera_from_global
 from simradar.camera.raster import face_polygons, rasterise
 from simradar.camera.shading import draw_light, face_colours
+from simradar.object_cache import once_per_object
 from simradar.world import Boxes, WorldSnapshot
 
 MAX_INSTANCE = int(np.iinfo(np.uint16).max)
@@ -58,19 +58,11 @@ def _instance_values(ids: tuple[str, ...], instance_index: Mapping[str, int]) ->
     return values
 
 
-# `Boxes.is_vehicle` of a scene's static scenery, computed once per Boxes object while it is alive (the traffic hands
-# the same object to every snapshot of a scene).
-_STATIC_IS_VEHICLE: dict[int, tuple[weakref.ref, np.ndarray]] = {}
-
-
+@once_per_object
 def _static_is_vehicle(boxes: Boxes) -> np.ndarray:
-    key = id(boxes)
-    hit = _STATIC_IS_VEHICLE.get(key)
-    if hit is not None and hit[0]() is boxes:
-        return hit[1]
+    """`Boxes.is_vehicle` of a scene's static scenery, once per Boxes object (read-only)."""
     flags = boxes.is_vehicle
     flags.flags.writeable = False
-    _STATIC_IS_VEHICLE[key] = (weakref.ref(boxes, lambda _ref, key=key: _STATIC_IS_VEHICLE.pop(key, None)), flags)
     return flags
 
 

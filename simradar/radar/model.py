@@ -15,12 +15,12 @@ far), each sorted by measured range, ids 0..N-1, as in real nuScenes pcds.
 """
 from __future__ import annotations
 
-import weakref
 from dataclasses import dataclass
 
 import numpy as np
 
 from simradar.geometry import RigidTransform, rigid_point_velocity
+from simradar.object_cache import once_per_object
 from simradar.radar import artefacts, detection, doppler, fields, scatterers, visibility
 from simradar.radar.config import RadarConfig
 from simradar.world import KIND_CLUTTER, KIND_GHOST, KIND_SCENERY, KIND_UNDERBODY, KIND_VEHICLE, Boxes, WorldSnapshot
@@ -85,23 +85,15 @@ class _Points:
         return _Points(*(np.concatenate([getattr(p, f) for p in parts]) for f in _Points.__dataclass_fields__))
 
 
-# What the scatterers need of a scene's static scenery (scatterers.BoxShape, building and rough masks), computed once
-# per Boxes object while it is alive (the traffic hands the same object to every snapshot of a scene).
-_STATIC: dict[int, tuple[weakref.ref, tuple]] = {}
-
-
+@once_per_object
 def _scenery_constants(scenery: Boxes) -> tuple[scatterers.BoxShape, np.ndarray, np.ndarray]:
-    """`scatterers.box_shape(scenery)`, (N,) bool building and (N,) bool rough (ROUGH_CATEGORIES), cached."""
-    key = id(scenery)
-    hit = _STATIC.get(key)
-    if hit is not None and hit[0]() is scenery:
-        return hit[1]
+    """What the scatterers need of a scene's static scenery: `scatterers.box_shape(scenery)`, (N,) bool building
+    and (N,) bool rough (ROUGH_CATEGORIES), once per Boxes object (read-only)."""
     shape = scatterers.box_shape(scenery)
     building = np.array([c == BUILDING_CATEGORY for c in scenery.category], dtype=bool)
     rough = np.array([c in ROUGH_CATEGORIES for c in scenery.category], dtype=bool)
     for a in (*(getattr(shape, f) for f in shape.__dataclass_fields__), building, rough):
         a.flags.writeable = False
-    _STATIC[key] = (weakref.ref(scenery, lambda _ref, key=key: _STATIC.pop(key, None)), (shape, building, rough))
     return shape, building, rough
 
 
