@@ -14,6 +14,7 @@ vehicle, the share of the hidden ones whose bounce path is clear, and the median
 from __future__ import annotations
 
 import argparse
+
 import numpy as np
 
 from simradar.config import load_sim_config
@@ -25,9 +26,9 @@ from simradar.world import KIND_VEHICLE
 SPEED_BINS_MPS = ((0.0, 0.3), (0.3, 5.0), (5.0, 99.0))
 
 
-def sweep_counts(snapshot, radar, rng) -> tuple[int, int, int, float]:
-    """(candidates in the field of view, hidden by a vehicle, hidden with a clear ground-bounce path, the hidden
-    ones' summed two-way path loss in dB)."""
+def sweep_counts(snapshot, radar, rng) -> tuple[int, int, int, np.ndarray]:
+    """(candidates in the field of view, hidden by a vehicle, hidden with a clear ground-bounce path, (K,) the
+    two-way path loss in dB of each of the K hidden ones)."""
     radar_to_global = snapshot.ego.pose.compose(radar.extrinsic)
     global_to_radar = radar_to_global.inverse()
     sensor = radar_to_global.translation_m
