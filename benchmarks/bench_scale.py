@@ -167,7 +167,7 @@ def main(argv: list[str] | None = None) -> int:
         work = Path(tmp)
         generate = generate_runs(args.config, args.scenes, args.seconds, work)
         bench_root = work / "sim-w1"
-        if args.bench_copies > 1:
+        if args.bench_copies > 1 and not args.no_bench:
             bench_root = replicate_scenes(bench_root, "v1.0-sim", work / "bench-root", args.bench_copies)
         bench = None if args.no_bench else bench_runs(bench_root, work)
         merge = merge_scaling(work / "sim-w1", args.config, args.scenes, args.seconds, work)

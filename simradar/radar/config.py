@@ -91,12 +91,12 @@ class RadarConfig(StrictModel):
     corner_gain_db: float = 3.0  # corners are dihedral reflectors: stronger than face points
     scatterer_height_fraction: tuple[Probability, Probability] = (0.2, 0.6)  # z range of points, fraction of height
 
-    # Occlusion and under-body returns.
-    # Under-body returns: `underbody_probability` of the points hidden by a vehicle come back under it,
-    # `underbody_loss_db` weaker. `underbody_path` "fixed": that is all (an effective model, calibrated on real
-    # cluster counts; docs/SIM_TO_REAL.md); "ground_bounce": each also loses what its path costs, the road bounce
-    # and the guided bounces under the blockers (visibility.underbody_path_loss_db, with the road's
-    # `ground_reflection_coefficient` and the floor's `underbody_floor_reflection`), and skips the two-ray factor.
+    # Occlusion and under-body returns: `underbody_probability` of the points hidden by a vehicle come back under it,
+    # `underbody_loss_db` weaker. `underbody_path` "fixed": that is all (an effective model standing in for paths the
+    # box world lacks, nearer the real cluster counts than the physical path; docs/SIM_TO_REAL.md); "ground_bounce":
+    # each also loses what its path costs, the road bounce and the guided bounces under the blockers
+    # (visibility.underbody_path_loss_db, with the road's `ground_reflection_coefficient` and the floor's
+    # `underbody_floor_reflection`), and skips the two-ray factor.
     underbody_probability: Probability = 0.3
     underbody_loss_db: float = pydantic.Field(8.0, ge=0)
     underbody_path: Literal["fixed", "ground_bounce"] = "fixed"
