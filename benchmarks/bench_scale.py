@@ -33,8 +33,8 @@ from pathlib import Path
 import numpy as np
 
 import simradar
+from scale_tables import replicate_scenes  # a sibling script (benchmarks/ is on sys.path when run)
 from simradar.config import DEFAULT_CONFIG, load_sim_config
-from scale_tables import replicate_scenes
 from simradar.export.dataset import assemble
 
 BENCH_SCHEMA_VERSION = 1
@@ -193,7 +193,8 @@ def main(argv: list[str] | None = None) -> int:
           f"{'met' if g['speedup'] >= GOAL_GENERATE_SPEEDUP else 'NOT met'}; byte-identical outputs")
     print(f"one simulated hour costs {g['core_hours_per_simulated_hour']:.1f} core-hours (CPU of the 1-worker run)")
     if bench is not None:
-        print(f"star-vlm bench ({args.bench_copies} x the scenes): 1 worker {bench['workers_1']['wall_s']:.1f} s, 2 workers "
+        print(f"star-vlm bench ({args.bench_copies} x the scenes): 1 worker {bench['workers_1']['wall_s']:.1f} s, "
+              f"2 workers "
               f"{bench['workers_2']['wall_s']:.1f} s: speed-up {bench['speedup']:.2f}x (goal >= "
               f"{GOAL_BENCH_SPEEDUP}x): {'met' if bench['speedup'] >= GOAL_BENCH_SPEEDUP else 'NOT met'}")
     points = ", ".join(f"{p['scenes']}: {1e3 * p['seconds']:.0f} ms" for p in merge["points"])

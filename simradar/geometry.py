@@ -114,22 +114,31 @@ def project_to_pixels(points_camera_m: np.ndarray, intrinsic: np.ndarray) -> tup
     return uv, depth_m
 
 
+_FOOTPRINT_SX = np.array([1, 1, -1, -1]) * 0.5  # front-left, front-right, rear-right, rear-left
+_FOOTPRINT_SY = np.array([1, -1, -1, 1]) * 0.5
+_FACE_SZ = np.array([1, 1, 1, 1, -1, -1, -1, -1]) * 0.5  # top face, then bottom face
+
+
+def box_footprint(center_m: np.ndarray, size_wlh_m: np.ndarray, yaw_rad: np.ndarray) -> np.ndarray:
+    """(N, 4, 2) ground-plane corners (x, y) of boxes given (N, 3) centres, (N, 3) sizes [width, length, height]
+    and (N,) yaws: front-left, front-right, rear-right, rear-left (clockwise seen from above)."""
+    center_m = np.atleast_2d(center_m)
+    w, l = np.atleast_2d(size_wlh_m).T[:2]
+    lx, ly = l[:, None] * _FOOTPRINT_SX, w[:, None] * _FOOTPRINT_SY
+    c, s = np.cos(yaw_rad)[:, None], np.sin(yaw_rad)[:, None]
+    return np.stack([c * lx - s * ly + center_m[:, 0, None], s * lx + c * ly + center_m[:, 1, None]], axis=-1)
+
+
 def box_corners(center_m: np.ndarray, size_wlh_m: np.ndarray, yaw_rad: np.ndarray) -> np.ndarray:
     """(N, 8, 3) corners of boxes given (N, 3) centres, (N, 3) sizes [width, length, height] and (N,) yaws.
 
     Corner order (box frame x forward along length, y left, z up): 0-3 top face, 4-7 bottom face, each
-    front-left, front-right, rear-right, rear-left.
+    front-left, front-right, rear-right, rear-left; both faces have the `box_footprint` x, y.
     """
     center_m = np.atleast_2d(center_m)
-    w, l, h = np.atleast_2d(size_wlh_m).T
-    sx = np.array([1, 1, -1, -1, 1, 1, -1, -1]) * 0.5
-    sy = np.array([1, -1, -1, 1, 1, -1, -1, 1]) * 0.5
-    sz = np.array([1, 1, 1, 1, -1, -1, -1, -1]) * 0.5
-    local = np.stack([l[:, None] * sx, w[:, None] * sy, h[:, None] * sz], axis=-1)  # (N, 8, 3)
-    c, s = np.cos(yaw_rad)[:, None], np.sin(yaw_rad)[:, None]
-    x = c * local[..., 0] - s * local[..., 1]
-    y = s * local[..., 0] + c * local[..., 1]
-    return np.stack([x, y, local[..., 2]], axis=-1) + center_m[:, None, :]
+    xy = box_footprint(center_m, size_wlh_m, yaw_rad)
+    z = np.atleast_2d(size_wlh_m)[:, 2, None] * _FACE_SZ + center_m[:, 2, None]
+    return np.concatenate([np.concatenate([xy, xy], axis=1), z[..., None]], axis=-1)
 
 
 def rigid_point_velocity(

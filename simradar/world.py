@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from simradar.geometry import RigidTransform, box_corners, rotation_z
+from simradar.geometry import RigidTransform, box_corners, box_footprint, rotation_z
 
 # Truth `kind` codes of radar detections (truth/RADAR_FRONT/*.npz).
 KIND_VEHICLE, KIND_SCENERY, KIND_CLUTTER, KIND_GHOST, KIND_UNDERBODY = 0, 1, 2, 3, 4
@@ -69,6 +69,11 @@ class Boxes:
     def corners_global_m(self) -> np.ndarray:
         """(N, 8, 3) corners; order as `geometry.box_corners`."""
         return box_corners(self.center_global_m, self.size_wlh_m, self.yaw_global_rad)
+
+    @property
+    def footprint_global_m(self) -> np.ndarray:
+        """(N, 4, 2) ground-plane corners, the x, y of corners_global_m[:, 4:8]; order as `geometry.box_footprint`."""
+        return box_footprint(self.center_global_m, self.size_wlh_m, self.yaw_global_rad)
 
     @property
     def is_vehicle(self) -> np.ndarray:

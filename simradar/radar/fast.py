@@ -110,10 +110,8 @@ if AVAILABLE:
 
 
 def hidden_by_vehicles(points_global_m: np.ndarray, own_vehicle_index: np.ndarray, sensor_position_global_m,
-                       vehicles, footprint_global_m: np.ndarray, ground_clearance_m: float,
-                       end_margin_m: float) -> np.ndarray:
-    """`visibility.hidden_by_vehicles` compiled (`footprint_global_m` (V, 4, 2): the vehicles' bottom corners as
-    `corners_global_m[:, 4:8, :2]`; `end_margin_m`: its `_END_MARGIN_M`); (M,) bool."""
+                       vehicles, ground_clearance_m: float, end_margin_m: float) -> np.ndarray:
+    """`visibility.hidden_by_vehicles` compiled (`end_margin_m`: its `_END_MARGIN_M`); (M,) bool."""
     s = np.asarray(sensor_position_global_m, dtype=float)
     size = np.asarray(vehicles.size_wlh_m, dtype=float)
     centre = np.ascontiguousarray(vehicles.center_global_m, dtype=float)
@@ -123,6 +121,6 @@ def hidden_by_vehicles(points_global_m: np.ndarray, own_vehicle_index: np.ndarra
     _hidden(np.ascontiguousarray(points_global_m, dtype=float), np.ascontiguousarray(own_vehicle_index, np.int64),
             float(s[0]), float(s[1]), float(s[2]), np.ascontiguousarray(centre[:, :2]),
             0.25 * (size[:, 0] ** 2 + size[:, 1] ** 2),
-            np.ascontiguousarray(footprint_global_m, dtype=float), top, bottom,
+            np.ascontiguousarray(vehicles.footprint_global_m, dtype=float), top, bottom,
             float(end_margin_m), hidden)
     return hidden

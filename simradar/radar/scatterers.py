@@ -49,24 +49,10 @@ class BoxShape:
         return BoxShape(*(getattr(self, f)[index] for f in self.__dataclass_fields__))
 
 
-_FOOTPRINT_SX = np.array([1, 1, -1, -1]) * 0.5  # geometry.box_corners' bottom face, FL, FR, RR, RL
-_FOOTPRINT_SY = np.array([1, -1, -1, 1]) * 0.5
-
-
-def footprint_corners(boxes: Boxes) -> np.ndarray:
-    """(B, 4, 2) `boxes.corners_global_m[:, 4:8, :2]` (the same operations on the same numbers, so the same bits),
-    without the top face and the heights."""
-    w, l = boxes.size_wlh_m[:, 0, None], boxes.size_wlh_m[:, 1, None]
-    lx, ly = l * _FOOTPRINT_SX, w * _FOOTPRINT_SY
-    c, s = np.cos(boxes.yaw_global_rad)[:, None], np.sin(boxes.yaw_global_rad)[:, None]
-    centre = boxes.center_global_m
-    return np.stack([c * lx - s * ly + centre[:, 0, None], s * lx + c * ly + centre[:, 1, None]], axis=-1)
-
-
 def box_shape(boxes: Boxes) -> BoxShape:
     """The BoxShape of `boxes`. Corners in `box_corners` order FL, FR, RR, RL (clockwise seen from above); edge k
     runs corner k -> k+1."""
-    start = footprint_corners(boxes)
+    start = boxes.footprint_global_m
     vec = start[:, [1, 2, 3, 0]] - start  # corner k + 1 - corner k
     length = np.linalg.norm(vec, axis=2, keepdims=True)
     normal = np.stack([-vec[..., 1], vec[..., 0]], axis=-1) / np.maximum(length, 1e-9)

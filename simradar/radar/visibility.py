@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from simradar.radar import fast, scatterers
+from simradar.radar import fast
 from simradar.world import Boxes
 
 _END_MARGIN_M = 0.05  # the ray stops this short of the point, so a blocker touching the point does not hide it
@@ -49,7 +49,7 @@ def _footprint_crossings(points_global_m: np.ndarray, own_vehicle_index: np.ndar
     near[rows, own[rows]] = False
     pm, pv = np.nonzero(near)
     # 2. Exact test on those pairs: the segment crosses one of the footprint's four edges.
-    corners = vehicles.corners_global_m[pv, 4:8, :2]  # (P, 4, 2)
+    corners = vehicles.footprint_global_m[pv]  # (P, 4, 2)
     c = corners - s  # edge starts relative to the sensor
     e = np.roll(corners, -1, axis=1) - corners  # edge vectors
     dd = d[pm, None, :]  # (P, 1, 2)
@@ -62,6 +62,12 @@ def _footprint_crossings(points_global_m: np.ndarray, own_vehicle_index: np.ndar
     t_in = np.where(crosses, t, np.inf).min(axis=1)[any_cross]
     t_out = np.where(crosses, t, -np.inf).max(axis=1)[any_cross]
     return pm[any_cross], pv[any_cross], t_in, t_out, short[:, 0]
+
+
+def _body_span_m(vehicles: Boxes, pv: np.ndarray, ground_clearance_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """(P,) bottom (its ground clearance above the box's bottom) and (P,) roof height of the vehicles `pv`, global z."""
+    top = vehicles.center_global_m[pv, 2] + 0.5 * vehicles.size_wlh_m[pv, 2]
+    return top - vehicles.size_wlh_m[pv, 2] + ground_clearance_m, top
 
 
 def _meets_body(z_in_m: np.ndarray, z_out_m: np.ndarray, bottom_m: np.ndarray, top_m: np.ndarray) -> np.ndarray:
@@ -90,13 +96,12 @@ def hidden_by_vehicles(
         return hidden
     if use_numba and fast.AVAILABLE:
         return fast.hidden_by_vehicles(points_global_m, own_vehicle_index, sensor_position_global_m, vehicles,
-                                       scatterers.footprint_corners(vehicles), ground_clearance_m, _END_MARGIN_M)
+                                       ground_clearance_m, _END_MARGIN_M)
     pm, pv, t_in, t_out, _ = _footprint_crossings(points_global_m, own_vehicle_index, sensor_position_global_m,
                                                   vehicles)
     z_s = float(np.asarray(sensor_position_global_m, dtype=float)[2])
     z_p = np.asarray(points_global_m, dtype=float)[pm, 2]
-    top = vehicles.center_global_m[pv, 2] + 0.5 * vehicles.size_wlh_m[pv, 2]
-    bottom = top - vehicles.size_wlh_m[pv, 2] + ground_clearance_m
+    bottom, top = _body_span_m(vehicles, pv, ground_clearance_m)
     hidden[pm[_meets_body(z_s + t_in * (z_p - z_s), z_s + t_out * (z_p - z_s), bottom, top)]] = True
     return hidden
 
@@ -133,8 +138,7 @@ def underbody_path_loss_db(
     z_s = float(np.asarray(sensor_position_global_m, dtype=float)[2])
     z_p = np.asarray(points_global_m, dtype=float)[pm, 2]
     z_in, z_out = -z_s + t_in * (z_p + z_s), -z_s + t_out * (z_p + z_s)  # the mirrored-sensor line's heights
-    top = vehicles.center_global_m[pv, 2] + 0.5 * vehicles.size_wlh_m[pv, 2]
-    bottom = top - vehicles.size_wlh_m[pv, 2] + ground_clearance_m
+    bottom, top = _body_span_m(vehicles, pv, ground_clearance_m)
     blocked = _meets_body(z_in, z_out, bottom, top) | _meets_body(-z_in, -z_out, bottom, top)
     tan_elevation = (z_s + z_p) / np.maximum(length_m[pm], 1e-9)
     passage_m = (t_out - t_in) * length_m[pm]

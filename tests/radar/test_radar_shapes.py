@@ -1,4 +1,4 @@
-"""What the scatterers take from the boxes' shapes: the footprint written out against geometry.box_corners, and the
+"""What the scatterers take from the boxes' shapes: the footprint (geometry.box_footprint) against box_corners, and the
 scene's cached scenery shapes against the shapes of the boxes the sweep keeps."""
 import numpy as np
 from radar_scenes import boxes, highway_scene
@@ -6,12 +6,12 @@ from radar_scenes import boxes, highway_scene
 from simradar.radar import model, scatterers
 
 
-def test_footprint_corners_are_the_box_corners_bottom_face_bit_for_bit():
+def test_footprint_is_the_box_corners_bottom_face_bit_for_bit():
     rng = np.random.default_rng(4)
     rows = [dict(id=f"b{i}", center=tuple(rng.uniform(-500, 500, 2)) + (rng.uniform(0, 3),),
                  size=tuple(rng.uniform(0.05, 15.0, 3)), yaw=rng.uniform(-7, 7)) for i in range(500)]
     b = boxes(rows)
-    corners = scatterers.footprint_corners(b)
+    corners = b.footprint_global_m
     assert corners.tobytes() == np.ascontiguousarray(b.corners_global_m[:, 4:8, :2]).tobytes()
 
 

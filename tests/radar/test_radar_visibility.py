@@ -110,10 +110,9 @@ def test_guided_path_adds_bounces_between_road_and_floor():
     n = 2.0 * (2.5 / 19.95) / CLEARANCE_M
     one_way = -20.0 * np.log10(RHO_ROAD) - n * 10.0 * np.log10(RHO_ROAD * RHO_FLOOR)
     assert _bounce_loss(2.0) == pytest.approx(2.0 * one_way)
-    # A second car on the ray (x 14..16) adds its own passage; at least one bounce per blocker met.
-    n2 = 2.0 * (2.5 / 19.95) / CLEARANCE_M
+    # A second car on the ray (x 14..16) adds its own passage of the same 2 m at the same angle: n more bounces.
     assert _bounce_loss(2.0, cars=((10.0, 0.0), (15.0, 0.0))) == pytest.approx(
-        2.0 * (one_way - n2 * 10.0 * np.log10(RHO_ROAD * RHO_FLOOR)))
+        2.0 * (one_way - n * 10.0 * np.log10(RHO_ROAD * RHO_FLOOR)))
     # A shallower path bounces less, but at least once per blocker it meets: z_p = 0.9, the mirrored line at
     # 0.131 .. 0.272 m meets the body, n = 2 x (1.4 / 19.95) / 0.2 = 0.70 -> 1.
     assert _bounce_loss(0.9) == pytest.approx(2.0 * (-20.0 * np.log10(RHO_ROAD) - 10.0 * np.log10(RHO_ROAD * RHO_FLOOR)))
