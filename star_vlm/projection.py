@@ -179,7 +179,6 @@ def project_boxes_batch(corners_global_m: np.ndarray, camera_from_global_m: np.n
     return xyxy, valid
 
 
-
 # --- compiled twins of the batched steps (same bits as the numpy reference above) ------------------------------
 # Elementwise numpy arithmetic is reproduced operation by operation (numba without fast-math contracts nothing;
 # error_model "numpy": x / 0.0 gives +-inf or NaN as in numpy). The two (3, 3) @ (3, 8) products of
